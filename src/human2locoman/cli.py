@@ -1,0 +1,58 @@
+"""The ``h2l`` command. Thin: it parses arguments and calls into the package.
+
+Each area registers its own subcommands from its ``cli.py`` (``register(subparsers)``); those modules
+import heavy dependencies (torch, mujoco) inside their handlers so that ``h2l --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from collections.abc import Sequence
+
+from human2locoman import __version__
+from human2locoman.errors import UserError
+
+COMMAND_MODULES = (
+    "human2locoman.data.cli",
+    "human2locoman.training.cli",
+    "human2locoman.sim.cli",
+    "human2locoman.demo",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="h2l", description="Human2LocoMan: collect, train, deploy, evaluate.")
+    parser.add_argument("--version", action="version", version=f"h2l {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name != name:
+                raise
+            continue
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the process exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s")
+    try:
+        return int(args.func(args) or 0)
+    except UserError as exc:
+        sys.stderr.write(f"h2l: error: {exc}\n")
+        return exc.exit_code
+    except KeyboardInterrupt:
+        sys.stderr.write("h2l: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
