@@ -129,9 +129,7 @@ class Embodiment:
     @property
     def active_arms(self) -> tuple[str, ...]:
         """``("right",)``, ``("left",)`` or ``("right", "left")``."""
-        return {"unimanual-right": ("right",), "unimanual-left": ("left",), "bimanual": ("right", "left")}[
-            self.mode
-        ]
+        return {"unimanual-right": ("right",), "unimanual-left": ("left",), "bimanual": ("right", "left")}[self.mode]
 
     def has_image(self, view: str) -> bool:
         return view in self.images
@@ -145,9 +143,7 @@ class Embodiment:
 
     def schema_masks(self) -> dict[str, np.ndarray]:
         """The ``masks/`` group of an official episode file for this embodiment."""
-        wrist = np.array(
-            [self.has_image("wrist") and arm in self.active_arms for arm in ("right", "left")], dtype=bool
-        )
+        wrist = np.array([self.has_image("wrist") and arm in self.active_arms for arm in ("right", "left")], dtype=bool)
         masks = {
             "img_main": np.array([self.has_image("main")], dtype=bool),
             "img_wrist": wrist,
