@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "human2locoman.data.cli",
     "human2locoman.training.cli",
     "human2locoman.sim.cli",
+    "human2locoman.teleop.cli",
     "human2locoman.demo",
 )
 
