@@ -1,0 +1,1 @@
+"""The training data: episode files, validation, datasets, statistics and caches."""

@@ -1,0 +1,1 @@
+"""Control: the whole-body controller, safety checks and target smoothing."""

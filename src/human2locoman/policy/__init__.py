@@ -1,0 +1,1 @@
+"""Policies: MXT and the baselines behind one registry, inference and export."""

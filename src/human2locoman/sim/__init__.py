@@ -1,0 +1,1 @@
+"""Simulation: MJCF assets, the LocoMan robot, the human demonstrator, scenes, cameras and the gymnasium env."""

@@ -1,0 +1,1 @@
+"""Teleoperation: XR sources, motion mapping, gestures, the teleop loop and the recorder."""

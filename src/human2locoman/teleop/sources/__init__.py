@@ -1,0 +1,1 @@
+"""XR sources: Vision Pro, Vuer/Open-TeleVision, recorded streams, scripted operators."""

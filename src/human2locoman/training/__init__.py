@@ -1,0 +1,1 @@
+"""Training: presets, the trainer, checkpoints, distributed and mixed-precision helpers."""
