@@ -1,0 +1,4 @@
+# Shoe Rack Organization, bimanual: paper Table GlobalTrain (batch size, training steps, chunk size).
+batch_size: 24
+steps: 100000
+data: {chunk_size: 120}

@@ -1,0 +1,4 @@
+# Toy Collection (unimanual and bimanual): paper Table GlobalTrain (batch size, training steps, chunk size).
+batch_size: 16
+steps: 60000
+data: {chunk_size: 60}

@@ -1,0 +1,270 @@
+"""Checkpoints: a directory of safetensors weights plus one JSON file; no pickle anywhere.
+
+Layout of a checkpoint directory::
+
+    model.safetensors       the policy's state dict
+    optimizer.safetensors   AdamW state flattened as ``<parameter name>/<state key>`` (for --resume)
+    checkpoint.json         CheckpointMeta: configs, embodiments, statistics, sizes, step, seed, RNG states
+
+Directories are written atomically: into a hidden temporary sibling, fsynced, then renamed into place.
+Readers ignore unknown JSON keys, so a later package version can add fields (``format_version``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import os
+import random
+import shutil
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+from torch import nn
+
+from human2locoman import __version__
+from human2locoman.embodiments import Embodiment, Registry, default_registry
+from human2locoman.errors import ConfigError, DataError
+
+log = logging.getLogger(__name__)
+
+FORMAT_VERSION = 1
+MODEL_FILE = "model.safetensors"
+OPTIMIZER_FILE = "optimizer.safetensors"
+META_FILE = "checkpoint.json"
+
+
+@dataclass
+class CheckpointMeta:
+    """Everything besides tensors. ``embodiments`` maps name -> ``Embodiment.to_dict()``;
+    ``rng_states`` holds one :func:`rng_state` per rank; ``image_sizes`` maps view -> ``[H, W]``."""
+
+    model_name: str
+    model_config: dict[str, Any]
+    train_config: dict[str, Any]
+    embodiments: dict[str, dict[str, Any]]
+    statistics: Any
+    image_sizes: dict[str, list[int]]
+    chunk_size: int
+    step: int
+    seed: int
+    best_val_loss: float | None = None
+    val_loss: float | None = None
+    rng_states: list[dict[str, Any]] = field(default_factory=list)
+    package_version: str = __version__
+    format_version: int = FORMAT_VERSION
+
+    def to_json(self) -> str:
+        return json.dumps(dataclasses.asdict(self), indent=1)
+
+    @classmethod
+    def from_json(cls, text: str, where: str) -> CheckpointMeta:
+        """Parse, ignoring keys this version does not know."""
+        try:
+            raw = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise DataError(where, f"not valid JSON ({exc.msg} at line {exc.lineno})") from None
+        if not isinstance(raw, dict):
+            raise DataError(where, "expected a JSON object")
+        version = raw.get("format_version", 0)
+        if not isinstance(version, int) or version > FORMAT_VERSION:
+            log.warning("%s: checkpoint format %s is newer than this package's %d", where, version, FORMAT_VERSION)
+        known = {f.name for f in dataclasses.fields(cls)}
+        required = {f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING} - {"rng_states"}
+        missing = sorted(required - set(raw))
+        if missing:
+            raise DataError(where, "missing field(s) " + ", ".join(missing))
+        return cls(**{k: v for k, v in raw.items() if k in known})
+
+
+# ---------------------------------------------------------------------------------------------- RNG state
+
+
+def rng_state() -> dict[str, Any]:
+    """The process's torch (CPU + CUDA), numpy and python RNG states as JSON-ready lists."""
+    np_state: tuple[Any, ...] = tuple(np.random.get_state())
+    py_version, py_internal, py_gauss = random.getstate()
+    return {
+        "torch": torch.get_rng_state().tolist(),
+        "cuda": [s.tolist() for s in torch.cuda.get_rng_state_all()] if torch.cuda.is_available() else [],
+        "numpy": [np_state[0], np_state[1].tolist(), int(np_state[2]), int(np_state[3]), float(np_state[4])],
+        "python": [py_version, list(py_internal), py_gauss],
+    }
+
+
+def set_rng_state(state: Mapping[str, Any]) -> None:
+    """Restore what :func:`rng_state` returned."""
+    torch.set_rng_state(torch.tensor(state["torch"], dtype=torch.uint8))
+    if state.get("cuda") and torch.cuda.is_available() and len(state["cuda"]) == torch.cuda.device_count():
+        torch.cuda.set_rng_state_all([torch.tensor(s, dtype=torch.uint8) for s in state["cuda"]])
+    kind, keys, pos, has_gauss, cached = state["numpy"]
+    np.random.set_state((kind, np.asarray(keys, dtype=np.uint32), pos, has_gauss, cached))
+    version, internal, gauss = state["python"]
+    random.setstate((version, tuple(internal), gauss))
+
+
+# ---------------------------------------------------------------------------------------------- optimizer
+
+
+def flatten_optimizer_state(optimizer: torch.optim.Optimizer, model: nn.Module) -> dict[str, torch.Tensor]:
+    """``{"<param name>/<key>": tensor}`` for every per-parameter state entry (AdamW: step, exp_avg, ...)."""
+    names = {id(p): n for n, p in model.named_parameters()}
+    flat: dict[str, torch.Tensor] = {}
+    for param, state in optimizer.state.items():
+        for key, value in state.items():
+            tensor = value if isinstance(value, torch.Tensor) else torch.tensor(value)
+            flat[f"{names[id(param)]}/{key}"] = tensor.detach().cpu().contiguous()
+    return flat
+
+
+def load_optimizer_state(
+    optimizer: torch.optim.Optimizer, model: nn.Module, flat: Mapping[str, torch.Tensor], where: str
+) -> None:
+    """Inverse of :func:`flatten_optimizer_state`; the optimizer keeps its current hyperparameters."""
+    params = dict(model.named_parameters())
+    per_param: dict[str, dict[str, torch.Tensor]] = {}
+    for key, value in flat.items():
+        name, _, entry = key.rpartition("/")
+        if name not in params:
+            raise DataError(where, f"optimizer state for unknown parameter '{name}'")
+        per_param.setdefault(name, {})[entry] = value
+    index = {id(p): i for i, p in enumerate(p for g in optimizer.param_groups for p in g["params"])}
+    state_dict = optimizer.state_dict()
+    state_dict["state"] = {
+        index[id(params[name])]: {k: v.to(params[name].device) if k != "step" else v for k, v in entries.items()}
+        for name, entries in per_param.items()
+    }
+    optimizer.load_state_dict(state_dict)
+
+
+# ---------------------------------------------------------------------------------------------- files
+
+
+def _fsync_file(path: Path) -> None:
+    with open(path, "rb") as handle:
+        os.fsync(handle.fileno())
+
+
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _state_tensors(module: nn.Module) -> dict[str, torch.Tensor]:
+    # clone: safetensors refuses tensors that share storage (tied weights, views).
+    return {k: v.detach().cpu().contiguous().clone() for k, v in module.state_dict().items()}
+
+
+def save_checkpoint(
+    directory: str | Path, model: nn.Module, meta: CheckpointMeta, optimizer: torch.optim.Optimizer | None = None
+) -> Path:
+    """Write a checkpoint directory atomically (an existing one is replaced); returns its path."""
+    target = Path(directory)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f".{target.name}.tmp")
+    old = target.with_name(f".{target.name}.old")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    save_file(_state_tensors(model), str(tmp / MODEL_FILE), metadata={"format": "pt"})
+    if optimizer is not None:
+        save_file(flatten_optimizer_state(optimizer, model), str(tmp / OPTIMIZER_FILE), metadata={"format": "pt"})
+    (tmp / META_FILE).write_text(meta.to_json())
+    for child in tmp.iterdir():
+        _fsync_file(child)
+    _fsync_dir(tmp)
+    shutil.rmtree(old, ignore_errors=True)
+    if target.exists():
+        target.rename(old)
+    tmp.rename(target)
+    _fsync_dir(target.parent)
+    shutil.rmtree(old, ignore_errors=True)
+    return target
+
+
+def resolve_checkpoint_dir(directory: str | Path) -> Path:
+    """The directory to read: ``directory`` itself, or the previous copy if a write was cut between renames."""
+    path = Path(directory)
+    if (path / META_FILE).is_file():
+        return path
+    old = path.with_name(f".{path.name}.old")
+    if not path.exists() and (old / META_FILE).is_file():
+        return old
+    if not path.exists():
+        raise DataError(path, "checkpoint directory not found")
+    raise DataError(path, f"not a checkpoint directory (no {META_FILE})")
+
+
+def read_meta(directory: str | Path) -> CheckpointMeta:
+    """The checkpoint's JSON metadata."""
+    path = resolve_checkpoint_dir(directory) / META_FILE
+    return CheckpointMeta.from_json(path.read_text(), str(path))
+
+
+def read_tensors(directory: str | Path, filename: str = MODEL_FILE) -> dict[str, torch.Tensor]:
+    """The tensors of one safetensors file of a checkpoint (on CPU)."""
+    path = resolve_checkpoint_dir(directory) / filename
+    if not path.is_file():
+        raise DataError(path, "file not found")
+    try:
+        return load_file(str(path), device="cpu")
+    except (SafetensorError, OSError) as exc:
+        raise DataError(path, f"not a readable safetensors file ({exc})") from None
+
+
+def load_weights(model: nn.Module, tensors: Mapping[str, torch.Tensor], where: str, *, strict: bool = True) -> None:
+    """Copy ``tensors`` into ``model``; a shape or key mismatch is a one-line DataError."""
+    own = model.state_dict()
+    for name, value in tensors.items():
+        if name in own and own[name].shape != value.shape:
+            raise DataError(
+                where, f"'{name}' has shape {tuple(value.shape)}, the model expects {tuple(own[name].shape)}"
+            )
+    result = model.load_state_dict(dict(tensors), strict=False)
+    if strict and (result.missing_keys or result.unexpected_keys):
+        problems = [f"missing {k}" for k in result.missing_keys[:3]] + [
+            f"unexpected {k}" for k in result.unexpected_keys[:3]
+        ]
+        raise DataError(where, "weights do not match the model: " + ", ".join(problems))
+
+
+# ---------------------------------------------------------------------------------------------- embodiments
+
+
+def embodiment_from_dict(raw: Mapping[str, Any], registry: Registry | None = None) -> Embodiment:
+    """Rebuild an ``Embodiment`` from ``Embodiment.to_dict()`` (the modality layouts come from ``registry``)."""
+    registry = registry or default_registry()
+    try:
+        return Embodiment(
+            name=str(raw["name"]),
+            body=raw["body"],
+            mode=raw["mode"],
+            images=tuple(raw["images"]),
+            modalities=registry.modalities,
+            proprio_masks={k: np.asarray(v, dtype=bool) for k, v in raw["proprio_masks"].items()},
+            action_masks={k: np.asarray(v, dtype=bool) for k, v in raw["action_masks"].items()},
+        )
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise ConfigError(f"checkpoint embodiment spec is malformed ({exc})") from None
+
+
+def embodiments_of(meta: CheckpointMeta) -> dict[str, Embodiment]:
+    """The checkpoint's embodiments, rebuilt from their stored specs."""
+    return {name: embodiment_from_dict(spec) for name, spec in meta.embodiments.items()}
+
+
+def image_sizes_of(meta: CheckpointMeta) -> dict[str, tuple[int, int]]:
+    return {view: (int(hw[0]), int(hw[1])) for view, hw in meta.image_sizes.items()}
+
+
+def embodiment_specs(embodiments: Sequence[Embodiment]) -> dict[str, dict[str, Any]]:
+    return {e.name: e.to_dict() for e in embodiments}

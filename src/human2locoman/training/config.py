@@ -1,0 +1,221 @@
+"""The typed training configuration, its strict loading from plain dicts and ``--set`` overrides.
+
+A ``TrainConfig`` is built from a mapping (a preset after ``extends`` is resolved) by :func:`from_dict`,
+which rejects unknown keys by name and lists the valid ones. ``model.config`` and ``data`` are passed
+through to the policy registry and the data loader, which validate them with their own config classes.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import re
+import typing
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import yaml
+
+from human2locoman.errors import ConfigError
+
+Precision = Literal["auto", "fp32", "bf16"]
+Device = Literal["auto", "cpu", "cuda"]
+InitMode = Literal["trunk", "trunk+tokenizer_attention"]
+
+
+def _check_choice(where: str, value: object, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ConfigError(f"{where} must be one of {', '.join(choices)}, got {value!r}")
+
+
+def _check_positive(where: str, value: object, *, allow_zero: bool = False) -> None:
+    ok = isinstance(value, int) and not isinstance(value, bool) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        raise ConfigError(f"{where} must be a {'non-negative' if allow_zero else 'positive'} integer, got {value!r}")
+
+
+def _check_float(where: str, value: object, low: float, high: float = math.inf) -> None:
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and low <= float(value) <= high
+    if not ok:
+        raise ConfigError(f"{where} must be a number in [{low}, {high}], got {value!r}")
+
+
+@dataclass
+class ModelConfig:
+    """Which policy to build (a name of ``policy.registry``) and its keyword configuration."""
+
+    name: str = "mxt"
+    config: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigError(f"model.name must be a policy name, got {self.name!r}")
+        if not isinstance(self.config, dict):
+            raise ConfigError(f"model.config must be a mapping, got {type(self.config).__name__}")
+
+
+@dataclass
+class OptimizerConfig:
+    """AdamW with a constant learning rate; ``grad_clip`` is a max global gradient norm (None = off)."""
+
+    lr: float = 5e-5
+    weight_decay: float = 1e-4
+    grad_clip: float | None = None
+
+    def __post_init__(self) -> None:
+        _check_float("optimizer.lr", self.lr, 0.0)
+        if self.lr <= 0:
+            raise ConfigError(f"optimizer.lr must be positive, got {self.lr!r}")
+        _check_float("optimizer.weight_decay", self.weight_decay, 0.0)
+        if self.grad_clip is not None:
+            _check_float("optimizer.grad_clip", self.grad_clip, 0.0)
+            if self.grad_clip <= 0:
+                raise ConfigError(f"optimizer.grad_clip must be positive or null, got {self.grad_clip!r}")
+
+
+@dataclass
+class InitConfig:
+    """Weights a finetuning run starts from.
+
+    ``checkpoint`` is a checkpoint directory (or None: random init); ``mode`` ``trunk`` copies only the
+    trunk, ``trunk+tokenizer_attention`` also the tokenizers' cross-attention of shared modalities.
+    """
+
+    checkpoint: str | None = None
+    mode: InitMode = "trunk"
+
+    def __post_init__(self) -> None:
+        if self.checkpoint is not None and not isinstance(self.checkpoint, str):
+            raise ConfigError(f"init.checkpoint must be a path or null, got {self.checkpoint!r}")
+        _check_choice("init.mode", self.mode, typing.get_args(InitMode))
+
+
+@dataclass
+class TrainConfig:
+    """Everything a training run needs, besides the data directories.
+
+    ``embodiments`` restricts training to the listed selectors, each an embodiment name or a body
+    (``human`` | ``locoman``: all its embodiments); None trains on every embodiment in the data.
+    ``trunk_dropout`` is written into the model config's ``trunk_dropout`` key. Intervals are in steps;
+    ``eval_batches`` fixes the validation subset (the first N validation batches).
+    """
+
+    model: ModelConfig = field(default_factory=ModelConfig)
+    data: dict[str, Any] = field(default_factory=dict)
+    optimizer: OptimizerConfig = field(default_factory=OptimizerConfig)
+    init: InitConfig = field(default_factory=InitConfig)
+    embodiments: list[str] | None = None
+    trunk_dropout: float = 0.1
+    batch_size: int = 16
+    steps: int = 1000
+    seed: int = 0
+    eval_every: int = 1000
+    eval_batches: int = 8
+    checkpoint_every: int = 1000
+    log_every: int = 20
+    precision: Precision = "fp32"
+    channels_last: bool = False
+    device: Device = "auto"
+    num_workers: int = 0
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.data, dict):
+            raise ConfigError(f"data must be a mapping, got {type(self.data).__name__}")
+        if self.embodiments is not None and (
+            not isinstance(self.embodiments, list | tuple)
+            or not self.embodiments
+            or not all(isinstance(e, str) for e in self.embodiments)
+        ):
+            raise ConfigError(f"embodiments must be a non-empty list of names or null, got {self.embodiments!r}")
+        if self.embodiments is not None:
+            self.embodiments = list(self.embodiments)
+        _check_float("trunk_dropout", self.trunk_dropout, 0.0, 1.0)
+        for name in ("batch_size", "steps", "eval_every", "eval_batches", "checkpoint_every", "log_every"):
+            _check_positive(name, getattr(self, name))
+        _check_positive("num_workers", self.num_workers, allow_zero=True)
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
+            raise ConfigError(f"seed must be an integer, got {self.seed!r}")
+        _check_choice("precision", self.precision, typing.get_args(Precision))
+        _check_choice("device", self.device, typing.get_args(Device))
+        if not isinstance(self.channels_last, bool):
+            raise ConfigError(f"channels_last must be true or false, got {self.channels_last!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain, JSON/YAML-ready mapping; ``from_dict(cfg.to_dict()) == cfg``."""
+        return dataclasses.asdict(self)
+
+
+def from_dict(cls: type[Any], raw: Mapping[str, Any], where: str = "") -> Any:
+    """Build dataclass ``cls`` from ``raw``, recursing into nested dataclass fields.
+
+    Raises ConfigError naming an unknown key (with its dotted path) and listing the valid ones.
+    """
+    if not isinstance(raw, Mapping):
+        raise ConfigError(f"{where or 'config'} must be a mapping, got {type(raw).__name__}")
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    kwargs: dict[str, Any] = {}
+    for key, value in raw.items():
+        path = f"{where}.{key}" if where else str(key)
+        if key not in names:
+            raise ConfigError(
+                f"unknown config key '{path}' (valid keys{' of ' + where if where else ''}: {', '.join(names)})"
+            )
+        hint = hints[key]
+        nested = isinstance(hint, type) and dataclasses.is_dataclass(hint)
+        kwargs[key] = from_dict(hint, value, path) if nested else copy.deepcopy(value)
+    return cls(**kwargs)
+
+
+def train_config(raw: Mapping[str, Any]) -> TrainConfig:
+    """``TrainConfig`` from a plain mapping (strict; see :func:`from_dict`)."""
+    config: TrainConfig = from_dict(TrainConfig, raw)
+    return config
+
+
+class YamlLoader(yaml.SafeLoader):
+    """Safe YAML that also reads ``1e-4`` (no dot, as people write learning rates) as a float."""
+
+
+YamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def load_yaml(text: str) -> Any:
+    """Parse YAML text with :class:`YamlLoader`."""
+    return yaml.load(text, Loader=YamlLoader)
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``"optimizer.lr=1e-4"`` -> ``(["optimizer", "lr"], 0.0001)``; the value is read as a YAML scalar."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise ConfigError(f"--set expects key=value, got {text!r}")
+    try:
+        parsed = load_yaml(value) if value.strip() else None
+    except yaml.YAMLError:
+        raise ConfigError(f"--set {key}: cannot read value {value!r}") from None
+    return key.strip().split("."), parsed
+
+
+def apply_overrides(raw: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+    """A copy of ``raw`` with each ``key.path=value`` override set (intermediate mappings are created)."""
+    out = copy.deepcopy(dict(raw))
+    for text in overrides:
+        path, value = parse_override(text)
+        node = out
+        for i, part in enumerate(path[:-1]):
+            child = node.setdefault(part, {})
+            if child is None:
+                child = node[part] = {}
+            if not isinstance(child, dict):
+                raise ConfigError(f"--set {text}: '{'.'.join(path[: i + 1])}' is not a mapping")
+            node = child
+        node[path[-1]] = value
+    return out

@@ -1,0 +1,105 @@
+"""Presets reproduce the paper's appendix tables; --set overrides; unknown keys are named."""
+
+from __future__ import annotations
+
+import pytest
+
+from human2locoman.errors import ConfigError
+from human2locoman.training.config import apply_overrides, load_yaml, train_config
+from human2locoman.training.presets import deep_merge, list_presets, load_preset, resolve
+
+# Paper Table GlobalTrain: (batch size, training steps, chunk size) per task.
+PAPER_TASKS = {
+    "toy_collection": (16, 60000, 60),
+    "shoe_rack_unimanual": (24, 80000, 180),
+    "shoe_rack_bimanual": (24, 100000, 120),
+    "scooping": (24, 100000, 120),
+    "pouring": (24, 80000, 180),
+}
+# Paper appendix: lr 1e-4 pretraining, 5e-5 finetuning / scratch, 2e-5 HIT; trunk dropout 0.4 pretraining
+# (0.5 scooping), 0.1 otherwise.
+VARIANTS = {
+    "mxt-pretrain": ("mxt", 1e-4, 0.4, ["human"]),
+    "mxt-finetune": ("mxt", 5e-5, 0.1, ["locoman"]),
+    "mxt-scratch": ("mxt", 5e-5, 0.1, ["locoman"]),
+    "hit": ("hit", 2e-5, 0.1, ["locoman"]),
+    "hpt": ("hpt", 5e-5, 0.1, ["locoman"]),
+    "mxt_agg": ("mxt_agg", 5e-5, 0.1, ["locoman"]),
+}
+
+
+@pytest.mark.parametrize("task", sorted(PAPER_TASKS))
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_preset_matches_paper_table(task: str, variant: str) -> None:
+    config = load_preset(f"{variant}-{task}")
+    batch, steps, chunk = PAPER_TASKS[task]
+    model, lr, dropout, embodiments = VARIANTS[variant]
+    if variant == "mxt-pretrain" and task == "scooping":
+        dropout = 0.5
+    assert (config.batch_size, config.steps, config.data["chunk_size"]) == (batch, steps, chunk)
+    assert config.model.name == model
+    assert config.optimizer.lr == pytest.approx(lr)
+    assert config.optimizer.weight_decay == pytest.approx(1e-4)
+    assert config.trunk_dropout == pytest.approx(dropout)
+    assert config.embodiments == embodiments
+
+
+def test_every_listed_preset_loads_and_bases_are_hidden() -> None:
+    names = list_presets()
+    assert not any(n.startswith("_") for n in names)
+    assert {"mxt-pretrain-quick", "mxt-finetune-quick", "mxt-scratch-quick", "hit-quick"} <= set(names)
+    assert any(n.endswith("-smoke") for n in names)
+    for name in names:
+        assert load_preset(name).steps > 0
+
+
+def test_set_overrides_are_yaml_scalars() -> None:
+    config = load_preset(
+        "mxt-scratch-toy_collection",
+        ["optimizer.lr=1e-3", "steps=7", "channels_last=true", "embodiments=[locoman_bimanual]", "data.chunk_size=5"],
+    )
+    assert config.optimizer.lr == pytest.approx(1e-3)
+    assert config.steps == 7
+    assert config.channels_last is True
+    assert config.embodiments == ["locoman_bimanual"]
+    assert config.data["chunk_size"] == 5
+
+
+@pytest.mark.parametrize(
+    ("override", "expected"),
+    [("optimizer.lrr=1", "optimizer.lrr"), ("stepz=3", "stepz"), ("init.path=x", "init.path")],
+)
+def test_unknown_key_is_named_with_the_valid_ones(override: str, expected: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        load_preset("mxt-scratch-toy_collection", [override])
+    message = str(info.value)
+    assert expected in message
+    assert "valid keys" in message
+    assert "\n" not in message
+
+
+@pytest.mark.parametrize(
+    "override", ["steps=-1", "precision=fp16", "device=tpu", "optimizer.lr=0", "trunk_dropout=1.5", "batch_size=x"]
+)
+def test_bad_values_raise_config_error(override: str) -> None:
+    with pytest.raises(ConfigError):
+        load_preset("mxt-scratch-toy_collection", [override])
+
+
+def test_malformed_override_and_unknown_preset() -> None:
+    with pytest.raises(ConfigError, match="key=value"):
+        apply_overrides({}, ["steps"])
+    with pytest.raises(ConfigError, match="unknown preset 'mxt-nope'"):
+        load_preset("mxt-nope")
+
+
+def test_extends_merges_in_order_and_round_trips() -> None:
+    raw = resolve("mxt-pretrain-scooping")
+    assert "extends" not in raw
+    assert deep_merge({"a": {"b": 1, "c": 2}}, {"a": {"c": 3}}) == {"a": {"b": 1, "c": 3}}
+    config = train_config(raw)
+    assert train_config(config.to_dict()) == config
+
+
+def test_yaml_reads_exponent_floats() -> None:
+    assert load_yaml("lr: 1e-4\nn: 3") == {"lr": pytest.approx(1e-4), "n": 3}
