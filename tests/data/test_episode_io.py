@@ -1,0 +1,297 @@
+"""Episode files: round trips, files laid out as the official tools write them, atomic writes, indices."""
+
+from __future__ import annotations
+
+import pickle
+from pathlib import Path
+
+import cv2
+import h5py
+import numpy as np
+import pytest
+
+from human2locoman import geometry
+from human2locoman.data import episode as episode_module
+from human2locoman.data import schema
+from human2locoman.data.episode import (
+    Episode,
+    EpisodeFile,
+    eef_to_body,
+    list_episodes,
+    next_episode_index,
+    read_episode,
+    write_episode,
+)
+from human2locoman.data.synthetic import make_episode
+from human2locoman.embodiments import default_registry
+from human2locoman.errors import DataError
+
+NAMES = default_registry().names()
+JPEG_TOLERANCE = 8.0  # mean absolute error per channel on plain synthetic frames
+
+
+def assert_same_vectors(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:
+    assert sorted(a) == sorted(b)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+@pytest.mark.parametrize("compress", [True, False], ids=["jpeg", "raw"])
+@pytest.mark.parametrize("name", NAMES)
+def test_round_trip_every_embodiment(tmp_path: Path, name: str, compress: bool) -> None:
+    original = make_episode(name, 9, image_size=(24, 64), fps=30.0, seed=3, task="towel")
+    path = write_episode(tmp_path / "episode_0.hdf5", original, compress=compress)
+    back = read_episode(path)
+    assert back.embodiment == name
+    assert back.fps == 30.0
+    assert back.length == 9
+    assert back.metadata == {"task": "towel", "operator": "synthetic", "seed": 3}
+    assert_same_vectors(back.proprio, original.proprio)
+    assert_same_vectors(back.actions, original.actions)
+    assert_same_vectors(back.other, original.other)
+    assert_same_vectors(back.masks, original.masks)
+    assert sorted(back.images) == sorted(original.images) == sorted(default_registry()[name].images)
+    for view, frames in original.images.items():
+        assert back.images[view].shape == frames.shape and back.images[view].dtype == np.uint8
+        error = np.abs(back.images[view].astype(float) - frames).mean()
+        assert error < JPEG_TOLERANCE if compress else error == 0.0
+    with h5py.File(path, "r") as f:
+        assert (schema.ATTR_COMPRESS in f.attrs) == compress
+        assert f.attrs[schema.ATTR_EMBODIMENT] == default_registry()[name].body
+        if "wrist" not in original.images:
+            assert f[schema.IMAGE_KEYS["wrist"]].shape == (0,)
+        if compress:
+            assert f[schema.IMAGE_KEYS["main"]].shape == (9,)
+
+
+def _official_masks(mode: str, body: str) -> dict[str, np.ndarray]:
+    name = f"{body}_{mode.replace('-', '_')}"
+    return default_registry()[name].schema_masks()
+
+
+def smooth_frames(rng: np.random.Generator, length: int, height: int, width: int) -> np.ndarray:
+    """``(T, H, W, 3)`` uint8: a random colour per frame plus a horizontal ramp (JPEG-friendly)."""
+    ramp = np.linspace(0.0, 60.0, width)[None, None, :, None]
+    colour = rng.uniform(40, 180, size=(length, 1, 1, 3))
+    return np.broadcast_to(colour + ramp, (length, height, width, 3)).astype(np.uint8)
+
+
+def write_official(
+    path: Path,
+    *,
+    body: str,
+    mode: str,
+    compress: bool,
+    legacy_relative: bool,
+    embodiment_attr: bool = True,
+    wrist: str = "frames",
+    length: int = 5,
+) -> dict[str, np.ndarray]:
+    """A file as the reference tools write it: no ``mode``/``h2l_*``/``fps`` attributes. Returns its arrays."""
+    rng = np.random.default_rng(0)
+    arrays = {
+        "main": smooth_frames(rng, length, 16, 48),
+        "wrist": smooth_frames(rng, length, 16, 24),
+        "body": rng.normal(size=(length, 6)),
+        "eef": rng.normal(size=(length, 12)),
+        "eef_to_body": rng.normal(size=(length, 12)),
+        "gripper": rng.uniform(0.01, 1.8, size=(length, 2)),
+    }
+    with h5py.File(path, "w") as f:
+        if embodiment_attr:
+            f.attrs["embodiment"] = body
+        if compress:
+            f.attrs["compress"] = True
+        views = ["main"] + (["wrist"] if wrist == "frames" else [])
+        for view in views:
+            key = f"observations/images/{view}"
+            if compress:
+                ds = f.create_dataset(key, shape=(length,), dtype=h5py.vlen_dtype(np.uint8))
+                for t in range(length):
+                    ok, buf = cv2.imencode(".jpg", cv2.cvtColor(arrays[view][t], cv2.COLOR_RGB2BGR))
+                    assert ok
+                    ds[t] = buf.reshape(-1)
+            else:
+                f.create_dataset(key, data=arrays[view])
+        if wrist == "empty":
+            f.create_dataset("observations/images/wrist", shape=(0,), dtype=np.uint8)
+        relative = "relative" if legacy_relative else "eef_to_body"
+        for name, key in (("body", "body"), ("eef", "eef"), ("eef_to_body", relative), ("gripper", "gripper")):
+            f.create_dataset(f"observations/proprioceptions/{key}", data=arrays[name].astype(np.float32))
+        if body == "human":
+            for arm in ("right", "left"):
+                arrays[f"{arm}_hand_joints"] = rng.normal(size=(length, 75))
+                f.create_dataset(
+                    f"observations/proprioceptions/other/{arm}_hand_joints", data=arrays[f"{arm}_hand_joints"]
+                )
+            for name in ("body", "eef", "gripper"):
+                f.create_dataset(f"actions/{name}", data=arrays[name])
+        else:
+            arrays["joint_pos"] = rng.normal(size=(length, 18))
+            f.create_dataset("observations/proprioceptions/other/joint_pos", data=arrays["joint_pos"])
+            f.create_dataset("observations/proprioceptions/other/joint_vel", data=rng.normal(size=(length, 18)))
+            for name in ("body", "eef", "gripper"):
+                f.create_dataset(f"actions/{name}", data=np.roll(arrays[name], -1, axis=0))
+            f.create_dataset("actions/delta_eef", data=rng.normal(size=(length, 12)))
+        for name, mask in _official_masks(mode, body).items():
+            f.create_dataset(f"masks/{name}", data=mask)
+    return arrays
+
+
+@pytest.mark.parametrize(
+    ("body", "mode", "compress", "legacy", "embodiment_attr", "wrist"),
+    [
+        ("locoman", "unimanual-right", True, True, False, "frames"),
+        ("locoman", "unimanual-left", False, False, True, "frames"),
+        ("locoman", "bimanual", True, False, False, "empty"),
+        ("human", "bimanual", True, True, True, "empty"),
+        ("human", "unimanual-left", False, False, True, "missing"),
+        ("human", "unimanual-right", True, False, True, "empty"),
+    ],
+)
+def test_reads_official_layout(
+    tmp_path: Path, body: str, mode: str, compress: bool, legacy: bool, embodiment_attr: bool, wrist: str
+) -> None:
+    path = tmp_path / "episode_7.hdf5"
+    arrays = write_official(
+        path,
+        body=body,
+        mode=mode,
+        compress=compress,
+        legacy_relative=legacy,
+        embodiment_attr=embodiment_attr,
+        wrist=wrist,
+    )
+    episode = read_episode(path)
+    assert episode.embodiment == default_registry().find(body, mode).name
+    assert episode.fps == schema.DEFAULT_FPS
+    assert episode.metadata == {}
+    assert "relative" not in episode.proprio
+    for name in ("body", "eef", "eef_to_body", "gripper"):
+        np.testing.assert_allclose(episode.proprio[name], arrays[name], rtol=1e-6)
+        assert episode.proprio[name].dtype == np.float64
+    assert sorted(episode.images) == (["main", "wrist"] if wrist == "frames" else ["main"])
+    for view, frames in episode.images.items():
+        error = np.abs(frames.astype(float) - arrays[view]).mean()
+        assert error < JPEG_TOLERANCE if compress else error == 0.0
+    if body == "human":
+        np.testing.assert_array_equal(episode.other["right_hand_joints"], arrays["right_hand_joints"])
+        np.testing.assert_array_equal(episode.other["left_hand_joints"], arrays["left_hand_joints"])
+    else:
+        np.testing.assert_array_equal(episode.other["joint_pos"], arrays["joint_pos"])
+        assert episode.actions["delta_eef"].shape == (5, 12)
+    with EpisodeFile(path) as ef:
+        assert ef.compressed == compress
+        assert ef.length == 5
+
+
+def test_episode_file_is_lazy_and_picklable(tmp_path: Path) -> None:
+    original = make_episode("locoman_unimanual_left", 6, image_size=(16, 40), seed=1)
+    path = write_episode(tmp_path / "episode_0.hdf5", original, compress=True)
+    with EpisodeFile(path) as ef:
+        assert ef.image_views == ("main", "wrist")
+        assert ef.image_shape("main") == (16, 40, 3) and ef.image_shape("wrist") == (16, 20, 3)
+        jpeg = ef.encoded_image("wrist", 2)
+        assert jpeg is not None and jpeg[:2] == b"\xff\xd8"
+        decoded = cv2.cvtColor(cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+        np.testing.assert_array_equal(ef.image("wrist", 2), decoded)
+        clone = pickle.loads(pickle.dumps(ef))
+        np.testing.assert_array_equal(clone.image("main", 4), ef.image("main", 4))
+        proprio, _, _, masks = clone.vectors()
+        assert_same_vectors(proprio, original.proprio)
+        assert masks["act_eef"].dtype == bool
+        clone.close()
+        with pytest.raises(DataError, match="no image view 'third'"):
+            ef.image("third", 0)
+    raw = write_episode(tmp_path / "episode_1.hdf5", original, compress=False)
+    with EpisodeFile(raw) as ef:
+        assert ef.encoded_image("main", 0) is None
+        np.testing.assert_array_equal(ef.image("main", 5), original.images["main"][5])
+
+
+def test_source_signature_changes_with_the_file(tmp_path: Path) -> None:
+    path = write_episode(tmp_path / "episode_0.hdf5", make_episode("human_bimanual", 4, seed=0))
+    before = EpisodeFile(path).source_signature()
+    assert EpisodeFile(path).source_signature() == before
+    write_episode(path, make_episode("human_bimanual", 5, seed=1))
+    assert EpisodeFile(path).source_signature() != before
+
+
+def test_crash_mid_write_leaves_no_episode_and_keeps_the_previous(tmp_path: Path, monkeypatch) -> None:
+    previous = make_episode("locoman_bimanual", 6, seed=0)
+    target = tmp_path / "episode_0.hdf5"
+    write_episode(target, previous)
+    calls = {"n": 0}
+    real_encode = episode_module.encode_jpeg
+
+    def crash_after_two(frame: np.ndarray, quality: int) -> np.ndarray:
+        calls["n"] += 1
+        if calls["n"] > 2:
+            raise RuntimeError("simulated crash")
+        return real_encode(frame, quality)
+
+    monkeypatch.setattr(episode_module, "encode_jpeg", crash_after_two)
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        write_episode(target, make_episode("locoman_bimanual", 6, seed=9))
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        write_episode(tmp_path / "episode_1.hdf5", make_episode("locoman_bimanual", 6, seed=9))
+    assert calls["n"] > 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["episode_0.hdf5"]
+    assert_same_vectors(read_episode(target).proprio, previous.proprio)
+
+
+def test_next_episode_index_ignores_temp_and_corrupt_trailing_files(tmp_path: Path) -> None:
+    assert next_episode_index(tmp_path / "absent") == 0
+    assert next_episode_index(tmp_path) == 0
+    for i in (0, 1, 9):
+        write_episode(tmp_path / schema.episode_name(i), make_episode("human_unimanual_right", 3, seed=i))
+    assert next_episode_index(tmp_path) == 10
+    (tmp_path / ".episode_10.hdf5.tmp-4242").write_bytes(b"half an episode")
+    (tmp_path / "episode_10.hdf5").write_bytes(b"\x00garbage" * 10)
+    good = (tmp_path / "episode_9.hdf5").read_bytes()
+    (tmp_path / "episode_11.hdf5").write_bytes(good[: len(good) // 2])
+    assert next_episode_index(tmp_path) == 10
+    assert [p.name for p in list_episodes(tmp_path)] == [f"episode_{i}.hdf5" for i in (0, 1, 9, 10, 11)]
+
+
+def test_list_episodes_errors_and_single_file(tmp_path: Path) -> None:
+    with pytest.raises(DataError, match="no such file or directory"):
+        list_episodes(tmp_path / "nope")
+    assert list_episodes(tmp_path) == []
+    path = write_episode(tmp_path / "x.hdf5", make_episode("human_bimanual", 2))
+    assert list_episodes(path) == [path]
+
+
+def test_reading_non_hdf5_is_a_data_error(tmp_path: Path) -> None:
+    path = tmp_path / "episode_0.hdf5"
+    path.write_bytes(b"not hdf5 at all")
+    with pytest.raises(DataError, match=r"episode_0\.hdf5: not a readable HDF5 file"):
+        read_episode(path)
+    with pytest.raises(DataError, match="no such file"):
+        EpisodeFile(tmp_path / "missing.hdf5")
+
+
+def test_episode_rejects_inconsistent_streams() -> None:
+    good = make_episode("locoman_unimanual_right", 4)
+    with pytest.raises(DataError, match=r"actions/eef: expected shape \(4, D\)"):
+        Episode(good.embodiment, good.fps, good.images, good.proprio, {**good.actions, "eef": np.zeros((3, 12))})
+    with pytest.raises(DataError, match="images/main"):
+        Episode(good.embodiment, good.fps, {"main": good.images["main"].astype(np.float32)}, good.proprio, good.actions)
+    with pytest.raises(DataError, match="reserved"):
+        Episode(good.embodiment, good.fps, good.images, good.proprio, good.actions, metadata={"fps": 1})
+    with pytest.raises(DataError, match="fps"):
+        Episode(good.embodiment, 0.0, good.images, good.proprio, good.actions)
+
+
+def test_eef_to_body_matches_pose_algebra() -> None:
+    rng = np.random.default_rng(5)
+    body = np.concatenate([rng.normal(size=(7, 3)), rng.uniform(-3, 3, size=(7, 3))], axis=-1)
+    eef = np.concatenate([rng.normal(size=(7, 3)), rng.uniform(-3, 3, size=(7, 3))] * 2, axis=-1)
+    relative = eef_to_body(body, eef)
+    body_pose = geometry.xyzrpy_to_pose(body)
+    for arm in (0, 1):
+        eef_pose = geometry.xyzrpy_to_pose(eef[:, 6 * arm : 6 * arm + 6])
+        in_body = geometry.pose_compose(geometry.pose_inverse(body_pose), eef_pose)
+        got = relative[:, 6 * arm : 6 * arm + 6]
+        np.testing.assert_allclose(got[:, :3], eef[:, 6 * arm : 6 * arm + 3] - body[:, :3])
+        np.testing.assert_allclose(geometry.rpy_to_matrix(got[:, 3:]), in_body[:, :3, :3], atol=1e-9)
