@@ -1,0 +1,197 @@
+"""Motion mapping, paper eq. (1): operator motion in the unified frame -> the 20-value command.
+
+The command is ``[body xyz rpy (6) | right eef xyz rpy (6) | left eef xyz rpy (6) | grippers right, left (2)]``
+in the unified frame. For the robot (eq. 1), from the reset pose ``p0`` and the operator's pose at reset:
+
+* ``x_torso = x_torso0 + a_torso (x_head - x_head0)``, ``R_torso = R_torso0 (R_head0^T R_head)``;
+* ``x_eef = x_eef0 + a_eef (x_wrist - x_wrist0)``, ``R_eef = R_eef0 (R_wrist0^T R_wrist)``;
+* ``theta = theta_min + (theta_max - theta_min) (d - d_closed) / (d_open - d_closed)``, clipped.
+
+A rotation scale ``s`` other than 1 scales the relative rotation's angle (``exp(s log(R_0^T R))``). Then
+dead-bands (a change smaller than the band keeps the previous value), the torso rpy ranges, and the mode:
+unimanual moves the torso and the active arm, bimanual keeps the torso at ``p0``. A hand that is not
+tracked holds its last command. The human mapper records the operator directly (eq. 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Literal, Protocol
+
+import numpy as np
+
+from human2locoman import geometry
+from human2locoman.errors import ConfigError
+from human2locoman.teleop.xr import HANDS, Hand, XRFrame
+
+Mode = Literal["unimanual-right", "unimanual-left", "bimanual"]
+MODES: tuple[Mode, ...] = ("unimanual-right", "unimanual-left", "bimanual")
+COMMAND_DIM = 20
+BODY = slice(0, 6)
+EEF: dict[Hand, slice] = {"right": slice(6, 12), "left": slice(12, 18)}
+GRIPPER: dict[Hand, int] = {"right": 18, "left": 19}
+
+
+def active_hands(mode: Mode) -> tuple[Hand, ...]:
+    """The hands that drive the command in ``mode``."""
+    hands: dict[Mode, tuple[Hand, ...]] = {
+        "unimanual-right": ("right",),
+        "unimanual-left": ("left",),
+        "bimanual": HANDS,
+    }
+    return hands[mode]
+
+
+def check_mode(mode: str) -> Mode:
+    """``mode`` if it is a known teleoperation mode, else :class:`ConfigError`."""
+    if mode not in MODES:
+        raise ConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+    return mode
+
+
+@dataclass(frozen=True)
+class MappingConfig:
+    """Teleoperation settings of the reference system (DESIGN.md); SI units."""
+
+    torso_translation_scale: float = 0.5
+    torso_rotation_scale: float = 1.0
+    eef_translation_scale: float = 1.0
+    eef_rotation_scale: float = 1.0
+    torso_rpy_limits: tuple[float, float, float] = (0.40, 0.25, 0.40)
+    body_deadband_m: float = 0.003
+    body_deadband_rad: float = 0.003
+    eef_deadband_m: float = 0.001
+    eef_deadband_rad: float = 0.005
+    gripper_deadband_rad: float = 0.01
+    tip_closed_m: float = 0.02
+    tip_open_m: float = 0.15
+    gripper_closed_rad: float = 0.01
+    gripper_open_rad: float = 1.8
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = np.asarray(getattr(self, f.name), dtype=np.float64)
+            if not np.all(np.isfinite(value)) or np.any(value < 0):
+                raise ConfigError(f"mapping.{f.name} must be finite and >= 0, got {getattr(self, f.name)}")
+        if len(self.torso_rpy_limits) != 3:
+            raise ConfigError(f"mapping.torso_rpy_limits needs 3 values, got {self.torso_rpy_limits}")
+        if self.tip_open_m <= self.tip_closed_m:
+            raise ConfigError(f"mapping.tip_open_m ({self.tip_open_m}) must exceed tip_closed_m ({self.tip_closed_m})")
+        if self.gripper_open_rad <= self.gripper_closed_rad:
+            raise ConfigError("mapping.gripper_open_rad must exceed gripper_closed_rad")
+
+    def gripper_angle(self, tip_distance: float) -> float:
+        """Thumb-index distance (m) -> gripper angle (rad), linear and clipped (eq. 1, last line)."""
+        fraction = (tip_distance - self.tip_closed_m) / (self.tip_open_m - self.tip_closed_m)
+        span = self.gripper_open_rad - self.gripper_closed_rad
+        return float(self.gripper_closed_rad + span * np.clip(fraction, 0.0, 1.0))
+
+
+def scaled_relative_rotation(r_reset: np.ndarray, r_now: np.ndarray, scale: float) -> np.ndarray:
+    """``exp(scale * log(R_reset^T R_now))``, ``(3, 3)``; exactly ``R_reset^T R_now`` for ``scale == 1``."""
+    relative = r_reset.T @ r_now
+    if scale == 1.0:
+        return relative
+    return geometry.axis_angle_to_matrix(scale * geometry.matrix_to_axis_angle(relative))
+
+
+def apply_deadband(previous: np.ndarray, target: np.ndarray, meters: float, radians: float) -> np.ndarray:
+    """A pose ``(6,)`` xyz+rpy: each of position and rotation keeps its previous value unless it moved more
+    than its band."""
+    out = previous.copy()
+    if np.linalg.norm(target[:3] - previous[:3]) > meters:
+        out[:3] = target[:3]
+    angle = geometry.rotation_angle(geometry.rpy_to_matrix(previous[3:]), geometry.rpy_to_matrix(target[3:]))
+    if angle > radians:
+        out[3:] = target[3:]
+    return out
+
+
+class MotionMapper(Protocol):
+    """Maps unified-frame XR frames to commands; :meth:`reset` fixes the reference of a new episode."""
+
+    def reset(self, reset_command: np.ndarray, frame: XRFrame) -> np.ndarray: ...
+
+    def __call__(self, frame: XRFrame) -> np.ndarray: ...
+
+
+class RobotMapper:
+    """Eq. (1) for LocoMan in ``mode``; frames must already be in the unified frame."""
+
+    def __init__(self, mode: Mode, config: MappingConfig | None = None) -> None:
+        self.mode = check_mode(mode)
+        self.config = config or MappingConfig()
+        self._p0 = np.zeros(COMMAND_DIM)
+        self._reset_frame: XRFrame | None = None
+        self._previous = np.zeros(COMMAND_DIM)
+
+    def reset(self, reset_command: np.ndarray, frame: XRFrame) -> np.ndarray:
+        """Start an episode from the robot's reset pose ``p0 (20,)`` and the operator's current posture."""
+        p0 = np.asarray(reset_command, dtype=np.float64)
+        if p0.shape != (COMMAND_DIM,) or not np.all(np.isfinite(p0)):
+            raise ConfigError(f"reset command must be {COMMAND_DIM} finite values, got shape {p0.shape}")
+        self._p0 = p0.copy()
+        self._reset_frame = frame
+        self._previous = p0.copy()
+        return self._previous.copy()
+
+    def _follow(self, p0_pose: np.ndarray, reset: np.ndarray, now: np.ndarray, t_scale: float, r_scale: float):
+        """Eq. (1) for one pose: reset target ``(6,)`` xyz+rpy, operator poses ``(4, 4)`` -> ``(6,)``."""
+        position = p0_pose[:3] + t_scale * (now[:3, 3] - reset[:3, 3])
+        rotation = geometry.rpy_to_matrix(p0_pose[3:]) @ scaled_relative_rotation(reset[:3, :3], now[:3, :3], r_scale)
+        return np.concatenate([position, geometry.matrix_to_rpy(rotation)])
+
+    def __call__(self, frame: XRFrame) -> np.ndarray:
+        """The ``(20,)`` command for ``frame``."""
+        if self._reset_frame is None:
+            raise RuntimeError("RobotMapper.reset must be called before mapping frames")
+        cfg, reset, out = self.config, self._reset_frame, self._previous.copy()
+        if self.mode != "bimanual":
+            body = self._follow(
+                self._p0[BODY], reset.head, frame.head, cfg.torso_translation_scale, cfg.torso_rotation_scale
+            )
+            limits = np.asarray(cfg.torso_rpy_limits)
+            body[3:] = np.clip(body[3:], -limits, limits)
+            out[BODY] = apply_deadband(out[BODY], body, cfg.body_deadband_m, cfg.body_deadband_rad)
+        for hand in active_hands(self.mode):
+            if not frame.tracked(hand):
+                continue
+            eef = self._follow(
+                self._p0[EEF[hand]],
+                reset.wrist(hand),
+                frame.wrist(hand),
+                cfg.eef_translation_scale,
+                cfg.eef_rotation_scale,
+            )
+            out[EEF[hand]] = apply_deadband(out[EEF[hand]], eef, cfg.eef_deadband_m, cfg.eef_deadband_rad)
+            angle = cfg.gripper_angle(frame.pinch_distance(hand))
+            if abs(angle - out[GRIPPER[hand]]) > cfg.gripper_deadband_rad:
+                out[GRIPPER[hand]] = angle
+        self._previous = out
+        return out.copy()
+
+
+class HumanMapper:
+    """Human recording (eq. 3): head and wrist poses in the unified frame, grasp state from the fingertip
+    distance on the gripper scale; a hand that is not tracked holds its last value."""
+
+    def __init__(self, config: MappingConfig | None = None) -> None:
+        self.config = config or MappingConfig()
+        self._previous = np.zeros(COMMAND_DIM)
+
+    def reset(self, reset_command: np.ndarray, frame: XRFrame) -> np.ndarray:
+        """``reset_command`` is unused: the operator's own posture is the reference."""
+        self._previous = self._map(frame, list(HANDS))
+        return self._previous.copy()
+
+    def _map(self, frame: XRFrame, hands: list[Hand]) -> np.ndarray:
+        out = self._previous.copy()
+        out[BODY] = geometry.pose_to_xyzrpy(frame.head)
+        for hand in hands:
+            out[EEF[hand]] = geometry.pose_to_xyzrpy(frame.wrist(hand))
+            out[GRIPPER[hand]] = self.config.gripper_angle(frame.pinch_distance(hand))
+        return out
+
+    def __call__(self, frame: XRFrame) -> np.ndarray:
+        self._previous = self._map(frame, [hand for hand in HANDS if frame.tracked(hand)])
+        return self._previous.copy()

@@ -1,0 +1,160 @@
+"""Open-TeleVision / Vuer hand and camera events -> :class:`XRFrame` (no vuer dependency).
+
+Accepted event values (WebXR, Y-up, matrices column-major, metres):
+
+* older format: ``leftHand`` / ``rightHand`` (16 floats, the wrist) and ``leftLandmarks`` /
+  ``rightLandmarks`` (25 x 3 positions, world);
+* newer format: ``left`` / ``right`` (25 x 16 floats, one world matrix per joint, wrist first);
+* the head: ``camera.matrix`` (16 floats), in a ``CAMERA_MOVE`` event or in the same dict.
+
+An event is either ``{"etype": ..., "value": {...}, "ts": ms}`` or the value dict itself. A hand whose
+wrist matrix is degenerate, or that an event omits, keeps its last tracked pose (``tracked=False``). Hand
+events make frames once a head pose is known; camera-only events only update the head.
+"""
+
+from __future__ import annotations
+
+import json
+import time as _time
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+from human2locoman.errors import MessageError
+from human2locoman.teleop.net import MessageGate, MessageStats
+from human2locoman.teleop.sources.base import HandHold, LatestFrame
+from human2locoman.teleop.xr import (
+    HANDS,
+    NUM_LANDMARKS,
+    Hand,
+    XRFrame,
+    is_tracked_pose,
+    yup_points_to_zup,
+    yup_pose_to_zup,
+)
+
+_OLD_KEYS: dict[Hand, tuple[str, str]] = {
+    "right": ("rightHand", "rightLandmarks"),
+    "left": ("leftHand", "leftLandmarks"),
+}
+
+
+def column_major_matrix(values: Any, key: str) -> np.ndarray:
+    """16 floats (column-major, as WebXR and three.js send them) -> ``(4, 4)``."""
+    array = np.asarray(values, dtype=np.float64)
+    if array.size != 16:
+        raise MessageError(f"vuer event: '{key}' has {array.size} values, expected 16")
+    return array.reshape(4, 4).T
+
+
+def _points(values: Any, key: str) -> np.ndarray:
+    array = np.asarray(values, dtype=np.float64)
+    if array.size != NUM_LANDMARKS * 3:
+        raise MessageError(f"vuer event: '{key}' has {array.size} values, expected {NUM_LANDMARKS * 3}")
+    return array.reshape(NUM_LANDMARKS, 3)
+
+
+def _joint_matrices(values: Any, key: str) -> np.ndarray:
+    array = np.asarray(values, dtype=np.float64)
+    if array.size != NUM_LANDMARKS * 16:
+        raise MessageError(f"vuer event: '{key}' has {array.size} values, expected {NUM_LANDMARKS * 16}")
+    return np.swapaxes(array.reshape(NUM_LANDMARKS, 4, 4), -1, -2)
+
+
+def read_hand(value: Mapping[str, Any], hand: Hand) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(wrist (4, 4), landmarks (25, 3))`` of ``hand`` in the Y-up world, or None when the event has none."""
+    if hand in value:
+        joints = _joint_matrices(value[hand], hand)
+        return joints[0], joints[:, :3, 3]
+    wrist_key, landmarks_key = _OLD_KEYS[hand]
+    if wrist_key in value or landmarks_key in value:
+        if wrist_key not in value or landmarks_key not in value:
+            raise MessageError(f"vuer event: '{wrist_key}' and '{landmarks_key}' must come together")
+        return column_major_matrix(value[wrist_key], wrist_key), _points(value[landmarks_key], landmarks_key)
+    return None
+
+
+class VuerParser:
+    """Stateful event parser: remembers the head and each hand's last tracked pose."""
+
+    def __init__(self) -> None:
+        self._head: np.ndarray | None = None
+        self._hands = HandHold()
+
+    def parse(self, event: Mapping[str, Any], arrival_time: float) -> XRFrame | None:
+        """One event -> a Z-up frame; None for a camera-only event (it updates the head) or before any head."""
+        if not isinstance(event, Mapping):
+            raise MessageError(f"vuer event: expected an object, got {type(event).__name__}")
+        value = event.get("value", event)
+        if not isinstance(value, Mapping):
+            raise MessageError("vuer event: 'value' is not an object")
+        stamp = float(event["ts"]) / 1000.0 if "ts" in event else arrival_time
+        head = self._head
+        camera = value.get("camera")
+        if camera is not None:
+            if not isinstance(camera, Mapping) or "matrix" not in camera:
+                raise MessageError("vuer event: 'camera' has no 'matrix'")
+            head = yup_pose_to_zup(column_major_matrix(camera["matrix"], "camera.matrix"))
+            if not is_tracked_pose(head):
+                raise MessageError("vuer event: 'camera.matrix' is not a rigid transform")
+        hands = {hand: read_hand(value, hand) for hand in HANDS}
+        self._head = head
+        if head is None or all(raw is None for raw in hands.values()):
+            return None
+        wrists, landmarks, tracked = {}, {}, {}
+        for hand in HANDS:
+            raw = hands[hand]
+            if raw is None:
+                wrists[hand], landmarks[hand], _ = self._hands.update(hand, np.zeros((4, 4)), np.zeros((25, 3)))
+                tracked[hand] = False
+                continue
+            wrist_yup, points_yup = raw
+            wrists[hand], landmarks[hand], tracked[hand] = self._hands.update(
+                hand, yup_pose_to_zup(wrist_yup), yup_points_to_zup(points_yup)
+            )
+        return XRFrame(
+            time=stamp,
+            head=head,
+            right_wrist=wrists["right"],
+            left_wrist=wrists["left"],
+            right_landmarks=landmarks["right"],
+            left_landmarks=landmarks["left"],
+            right_tracked=tracked["right"],
+            left_tracked=tracked["left"],
+        )
+
+
+class VuerSource:
+    """An :class:`XRSource` fed with raw Vuer events (JSON text/bytes or dicts) by a listener thread or a test.
+
+    Every event passes the :class:`MessageGate`; a bad one is counted and dropped.
+    """
+
+    def __init__(self, max_message_bytes: int = 1 << 20, clock: Callable[[], float] = _time.monotonic) -> None:
+        self._parser = VuerParser()
+        self._gate = MessageGate("vuer", max_message_bytes=max_message_bytes)
+        self._latest = LatestFrame()
+        self._clock = clock
+
+    @property
+    def stats(self) -> MessageStats:
+        return self._gate.stats
+
+    def push(self, event: bytes | str | Mapping[str, Any]) -> XRFrame | None:
+        """Hand one event to the source; returns the frame it produced (None if dropped or frameless)."""
+        arrival = self._clock()
+        if isinstance(event, Mapping):
+            raw: bytes | str = json.dumps(event, allow_nan=True)
+        else:
+            raw = event
+        frame = self._gate.admit(raw, lambda data: self._parser.parse(json.loads(data), arrival))
+        if frame is not None:
+            self._latest.put(frame)
+        return frame
+
+    def poll(self) -> XRFrame | None:
+        return self._latest.take()
+
+    def close(self) -> None:
+        """Nothing to release: the events are pushed in."""
