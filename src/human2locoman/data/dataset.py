@@ -1,0 +1,234 @@
+"""The training dataset: one sample per frame, its observation and the action chunk that starts there.
+
+``DataConfig`` holds the options of the whole data pipeline. ``read_record`` loads an episode's vector
+streams once, in the learning representation (``data/representation.py``), together with its masks;
+``EpisodeDataset`` turns records into samples of the contract in ``docs/architecture.md``:
+
+* ``obs.<view>`` ``(3, H, W)`` ImageNet-normalised, only for the views the episode has;
+* ``obs.<m>`` ``(D,)`` and ``action.<m>`` ``(h, D)`` normalised, masked dims zeroed; the chunk is
+  ``a[t : t + h]``, padded past the end by repeating the last action, with ``is_pad`` ``(h,)`` True there;
+* ``mask.obs.<m>``, ``mask.action.<m>`` ``(D,)`` bool; ``episode``, ``frame`` int64 scalars.
+
+Augmentation randomness derives from ``(seed, epoch, index)`` only, through :class:`SampleKey`, so a
+sample does not depend on its batch, its worker or the number of workers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal, Protocol
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from human2locoman.data import representation
+from human2locoman.data.episode import EpisodeFile
+from human2locoman.data.statistics import DEFAULT_STD_FLOOR, Statistics
+from human2locoman.data.transforms import Augmentation, normalize_image
+from human2locoman.embodiments import Registry
+from human2locoman.errors import ConfigError, DataError
+
+DEFAULT_IMAGE_SIZES = {"main": (120, 320), "wrist": (120, 160)}
+"""The quick training resolution, ``view: (H, W)``."""
+
+
+@dataclass
+class DataConfig:
+    """Options of the data pipeline.
+
+    ``image_sizes``: training resolution per view, ``(H, W)``. ``val_fraction``: share of each
+    directory's episodes (per embodiment) held out, chosen with ``split_seed``. ``color_jitter`` /
+    ``random_crop``: training augmentation (see ``transforms.Augmentation``). ``cache``: ``"auto"``
+    builds and uses decoded frame caches in ``cache_dir`` (default ``<dataset dir>/.h2l_cache``),
+    ``"off"`` decodes every sample. ``skip_bad``: skip unreadable episodes with a warning.
+    ``dataset_weights``: one weight per directory, the share of samples drawn from it (default:
+    proportional to its frames). ``std_floor``: lower bound of every normalisation std.
+    """
+
+    chunk_size: int = 60
+    image_sizes: dict[str, tuple[int, int]] = field(default_factory=lambda: dict(DEFAULT_IMAGE_SIZES))
+    val_fraction: float = 0.1
+    split_seed: int = 0
+    color_jitter: float = 0.0
+    random_crop: float | None = None
+    cache: Literal["auto", "off"] = "auto"
+    cache_dir: Path | None = None
+    skip_bad: bool = False
+    dataset_weights: tuple[float, ...] | None = None
+    std_floor: float = DEFAULT_STD_FLOOR
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.chunk_size, int) or self.chunk_size < 1:
+            raise ConfigError(f"data.chunk_size must be a positive integer, got {self.chunk_size!r}")
+        sizes: dict[str, tuple[int, int]] = {}
+        for view, size in dict(self.image_sizes).items():
+            if len(size) != 2 or not all(isinstance(v, int) and v > 0 for v in size):
+                raise ConfigError(f"data.image_sizes.{view} must be (height, width) positive integers, got {size!r}")
+            sizes[view] = (int(size[0]), int(size[1]))
+        self.image_sizes = sizes
+        if not 0.0 <= self.val_fraction < 1.0:
+            raise ConfigError(f"data.val_fraction must be in [0, 1), got {self.val_fraction}")
+        if self.cache not in ("auto", "off"):
+            raise ConfigError(f"data.cache must be 'auto' or 'off', got {self.cache!r}")
+        if self.cache_dir is not None:
+            self.cache_dir = Path(self.cache_dir)
+        if self.dataset_weights is not None:
+            self.dataset_weights = tuple(float(w) for w in self.dataset_weights)
+            if not all(np.isfinite(w) and w > 0 for w in self.dataset_weights):
+                raise ConfigError(f"data.dataset_weights must be positive numbers, got {list(self.dataset_weights)}")
+        if not self.std_floor > 0.0:
+            raise ConfigError(f"data.std_floor must be positive, got {self.std_floor}")
+        Augmentation(color_jitter=self.color_jitter, random_crop=self.random_crop)
+
+    @property
+    def augmentation(self) -> Augmentation:
+        return Augmentation(color_jitter=self.color_jitter, random_crop=self.random_crop)
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """An episode's vectors in memory, learning representation, not normalised.
+
+    ``vectors``: ``obs.<m>`` ``(T, D)`` and ``action.<m>`` ``(T, D)`` float32; ``masks``: the same keys,
+    ``(D,)`` bool; ``views``: the camera views it has; ``directory``: index of its dataset directory.
+    """
+
+    path: Path
+    directory: int
+    embodiment: str
+    length: int
+    views: tuple[str, ...]
+    signature: str
+    vectors: Mapping[str, np.ndarray]
+    masks: Mapping[str, np.ndarray]
+
+
+def read_record(path: Path, directory: int, registry: Registry) -> EpisodeRecord:
+    """Read an episode's vectors and masks; an unreadable or malformed file raises ``DataError``."""
+    with EpisodeFile(path, registry=registry) as episode:
+        proprio, actions, _, file_masks = episode.vectors()
+        embodiment = registry[episode.embodiment]
+        views = tuple(
+            view
+            for view in episode.image_views
+            if embodiment.has_image(view) and bool(np.any(file_masks.get(f"img_{view}", True)))
+        )
+        length, signature = episode.length, episode.source_signature()
+    vectors: dict[str, np.ndarray] = {}
+    masks: dict[str, np.ndarray] = {}
+    streams = (("obs", "proprio", proprio, embodiment.modalities.proprio, embodiment.proprio_masks),
+               ("action", "act", actions, embodiment.modalities.actions, embodiment.action_masks))  # fmt: skip
+    for kind, mask_prefix, arrays, layouts, default_masks in streams:
+        for layout in layouts:
+            key = f"{kind}.{layout.name}"
+            raw = arrays.get(layout.name)
+            if raw is None:
+                raise DataError(path, "missing stream", key=key)
+            if raw.shape != (length, layout.dim):
+                raise DataError(path, f"expected shape ({length}, {layout.dim}), got {raw.shape}", key=key)
+            if not np.isfinite(raw).all():
+                raise DataError(path, "contains NaN or Inf", key=key)
+            raw_mask = file_masks.get(f"{mask_prefix}_{layout.name}", default_masks[layout.name])
+            if np.shape(raw_mask) != (layout.dim,):
+                raise DataError(path, f"mask must have shape ({layout.dim},)", key=f"masks/{mask_prefix}_{layout.name}")
+            vectors[key] = representation.encode(layout, raw)
+            masks[key] = representation.encode_mask(layout, raw_mask)
+    return EpisodeRecord(path, directory, embodiment.name, length, views, signature, vectors, masks)
+
+
+class FrameSource(Protocol):
+    """Frames of one view at the training resolution."""
+
+    def frame(self, episode: Path, t: int) -> np.ndarray:
+        """``(H, W, 3)`` uint8 RGB of frame ``t`` of ``episode``."""
+        ...
+
+
+@dataclass(frozen=True)
+class SampleKey:
+    """What a batch sampler yields per sample: the index and the epoch (which seeds augmentation)."""
+
+    index: int
+    epoch: int
+
+
+class EpisodeDataset(Dataset[dict[str, torch.Tensor]]):
+    """Samples over all frames of ``records``; ``augment`` enables ``config``'s augmentation (training).
+
+    Vectors are normalised once at construction; images come from ``frames[view]``.
+    """
+
+    def __init__(
+        self,
+        records: Sequence[EpisodeRecord],
+        statistics: Statistics,
+        config: DataConfig,
+        frames: Mapping[str, FrameSource],
+        *,
+        augment: bool = False,
+        seed: int = 0,
+    ) -> None:
+        if not records:
+            raise ConfigError("a dataset needs at least one episode")
+        self.records = tuple(records)
+        self.chunk_size = config.chunk_size
+        self.augmentation = config.augmentation if augment and config.augmentation.enabled else None
+        self.seed = seed
+        self._frames = dict(frames)
+        lengths = np.array([r.length for r in self.records], dtype=np.int64)
+        self._ends = np.cumsum(lengths)
+        self._starts = self._ends - lengths
+        self.keys = tuple(self.records[0].vectors)
+        self._vectors = {key: self._normalized(key, statistics) for key in self.keys}
+        self._masks = [{key: torch.from_numpy(r.masks[key].copy()) for key in self.keys} for r in self.records]
+
+    def _normalized(self, key: str, statistics: Statistics) -> np.ndarray:
+        """``(N_frames, D)`` float32 over all records: normalised with their embodiment's stats, masked dims 0."""
+        parts = [statistics.normalize(r.embodiment, key, r.vectors[key]) * r.masks[key] for r in self.records]
+        return np.ascontiguousarray(np.concatenate(parts, axis=0), dtype=np.float32)
+
+    def __len__(self) -> int:
+        return int(self._ends[-1])
+
+    @property
+    def embodiments(self) -> list[str]:
+        """The embodiments present, sorted."""
+        return sorted({r.embodiment for r in self.records})
+
+    def sample_episodes(self) -> np.ndarray:
+        """``(N,)`` int64: the record index of every sample."""
+        return np.repeat(np.arange(len(self.records)), self._ends - self._starts)
+
+    def locate(self, index: int) -> tuple[int, int]:
+        """Sample index -> ``(record index, frame t)``."""
+        if not 0 <= index < len(self):
+            raise IndexError(f"sample index {index} out of range 0..{len(self) - 1}")
+        episode = int(np.searchsorted(self._ends, index, side="right"))
+        return episode, index - int(self._starts[episode])
+
+    def __getitem__(self, item: int | SampleKey) -> dict[str, torch.Tensor]:
+        index, epoch = (item.index, item.epoch) if isinstance(item, SampleKey) else (int(item), 0)
+        episode, t = self.locate(index)
+        record = self.records[episode]
+        rng = np.random.default_rng([self.seed, epoch, index]) if self.augmentation else None
+        sample: dict[str, torch.Tensor] = {}
+        for view in record.views:
+            image = self._frames[view].frame(record.path, t)
+            if rng is not None and self.augmentation is not None:
+                image = self.augmentation(image, rng)
+            sample[f"obs.{view}"] = torch.from_numpy(normalize_image(image))
+        start, length = int(self._starts[episode]), record.length
+        steps = np.arange(t, t + self.chunk_size)
+        rows = start + np.minimum(steps, length - 1)
+        for key in self.keys:
+            values = self._vectors[key]
+            sample[key] = torch.from_numpy(values[start + t].copy() if key.startswith("obs.") else values[rows])
+        sample["is_pad"] = torch.from_numpy(steps >= length)
+        for key, mask in self._masks[episode].items():
+            sample[f"mask.{key}"] = mask
+        sample["episode"] = torch.tensor(episode, dtype=torch.int64)
+        sample["frame"] = torch.tensor(t, dtype=torch.int64)
+        return sample
