@@ -114,10 +114,10 @@ def resolve_embodiment(
     path: Path, attrs: Mapping[str, Any], masks: Mapping[str, np.ndarray], registry: Registry
 ) -> Embodiment:
     """The registry entry of a file from its ``embodiment`` and ``mode`` attributes (mode inferred from masks)."""
-    body = _text(attrs.get(schema.ATTR_EMBODIMENT, schema.DEFAULT_BODY))
+    body = attr_text(attrs.get(schema.ATTR_EMBODIMENT, schema.DEFAULT_BODY))
     if body not in schema.BODIES:
         raise DataError(path, f"embodiment must be one of {list(schema.BODIES)}, got {body!r}", "@embodiment")
-    mode = _text(attrs[schema.ATTR_MODE]) if schema.ATTR_MODE in attrs else infer_mode(masks)
+    mode = attr_text(attrs[schema.ATTR_MODE]) if schema.ATTR_MODE in attrs else infer_mode(masks)
     if mode is None:
         raise DataError(path, "no 'mode' attribute and the action masks use no arm", "masks/act_eef")
     try:
@@ -396,7 +396,8 @@ def _read_group(f: h5py.File, group_key: str, dtype: Any) -> Arrays:
     return {name: np.asarray(ds[()], dtype=dtype) for name, ds in group.items() if isinstance(ds, h5py.Dataset)}
 
 
-def _text(value: Any) -> str:
+def attr_text(value: Any) -> str:
+    """An HDF5 string attribute (``bytes`` or ``str``) as ``str``."""
     return value.decode() if isinstance(value, bytes) else str(value)
 
 
@@ -406,7 +407,7 @@ def _metadata(attrs: Mapping[str, Any]) -> dict[str, MetaValue]:
         if name in schema.RESERVED_ATTRS:
             continue
         if isinstance(value, bytes | str):
-            out[name] = _text(value)
+            out[name] = attr_text(value)
         elif isinstance(value, np.generic | int | float) and np.ndim(value) == 0:
             item = np.asarray(value).item()
             out[name] = item if isinstance(item, int | float | str) else str(item)
