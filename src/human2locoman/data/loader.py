@@ -148,12 +148,12 @@ def split_episodes(
 
 def _check_embodiments(records: Sequence[EpisodeRecord], dirs: Sequence[Path], wanted: Sequence[str] | None) -> None:
     where = ", ".join(str(d) for d in dirs)
-    if not records:
-        raise DataError(where, "no usable episodes")
     present = {r.embodiment for r in records}
     for name in wanted or ():
         if name not in present:
             raise ConfigError(f"no episodes of embodiment '{name}' in {where}")
+    if not records:
+        raise DataError(where, "no usable episodes")
 
 
 def _cache_dir(directory: Path, data: DataConfig) -> Path:
