@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -68,7 +69,7 @@ class StreamRecorder:
         tmp = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
         try:
             with open(tmp, "wb") as fh:
-                np.savez(fh, **arrays)
+                np.savez(fh, allow_pickle=False, **arrays)
                 fh.flush()
                 os.fsync(fh.fileno())
             os.replace(tmp, self.path)
@@ -94,14 +95,10 @@ class ReplaySource:
         arrays = _load(self.path)
         self._frames: list[XRFrame] = []
         for i in range(len(arrays["time"])):
+            fields: dict[str, Any] = {name: arrays[name][i] for name in _ARRAYS[1:]}
+            fields.update({name: bool(arrays[name][i]) for name in _FLAGS})
             try:
-                self._frames.append(
-                    XRFrame(
-                        time=float(arrays["time"][i]),
-                        **{name: arrays[name][i] for name in _ARRAYS[1:]},
-                        **{name: bool(arrays[name][i]) for name in _FLAGS},
-                    )
-                )
+                self._frames.append(XRFrame(time=float(arrays["time"][i]), **fields))
             except MessageError as exc:
                 raise DataError(self.path, f"frame {i}: {exc}") from None
         self._poll_of = {int(p): i for i, p in enumerate(arrays["poll"])}

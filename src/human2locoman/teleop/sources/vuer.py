@@ -15,14 +15,17 @@ events make frames once a head pose is known; camera-only events only update the
 from __future__ import annotations
 
 import json
+import logging
+import threading
 import time as _time
 from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
+import zmq
 
-from human2locoman.errors import MessageError
-from human2locoman.teleop.net import MessageGate, MessageStats
+from human2locoman.errors import ConfigError, MessageError
+from human2locoman.teleop.net import ListenerConfig, MessageGate, MessageStats
 from human2locoman.teleop.sources.base import HandHold, LatestFrame
 from human2locoman.teleop.xr import (
     HANDS,
@@ -34,6 +37,8 @@ from human2locoman.teleop.xr import (
     yup_pose_to_zup,
 )
 
+LOG = logging.getLogger(__name__)
+VUER_BRIDGE_PORT = 8012
 _OLD_KEYS: dict[Hand, tuple[str, str]] = {
     "right": ("rightHand", "rightLandmarks"),
     "left": ("leftHand", "leftLandmarks"),
@@ -133,13 +138,13 @@ class VuerSource:
 
     def __init__(self, max_message_bytes: int = 1 << 20, clock: Callable[[], float] = _time.monotonic) -> None:
         self._parser = VuerParser()
-        self._gate = MessageGate("vuer", max_message_bytes=max_message_bytes)
+        self.gate = MessageGate("vuer", max_message_bytes=max_message_bytes)
         self._latest = LatestFrame()
         self._clock = clock
 
     @property
     def stats(self) -> MessageStats:
-        return self._gate.stats
+        return self.gate.stats
 
     def push(self, event: bytes | str | Mapping[str, Any]) -> XRFrame | None:
         """Hand one event to the source; returns the frame it produced (None if dropped or frameless)."""
@@ -148,7 +153,7 @@ class VuerSource:
             raw: bytes | str = json.dumps(event, allow_nan=True)
         else:
             raw = event
-        frame = self._gate.admit(raw, lambda data: self._parser.parse(json.loads(data), arrival))
+        frame = self.gate.admit(raw, lambda data: self._parser.parse(json.loads(data), arrival))
         if frame is not None:
             self._latest.put(frame)
         return frame
@@ -158,3 +163,55 @@ class VuerSource:
 
     def close(self) -> None:
         """Nothing to release: the events are pushed in."""
+
+
+class VuerListener:
+    """Receives Vuer events as JSON over a ZeroMQ PULL socket (bound per ``config``) into a :class:`VuerSource`.
+
+    Without a token a message is one frame, the JSON event; with a token it is two frames, token then
+    event, and a message with a wrong or missing token is counted as unauthorized and dropped.
+    """
+
+    def __init__(self, source: VuerSource, config: ListenerConfig) -> None:
+        self.source = source
+        self.config = config
+        self._socket: zmq.Socket[bytes] = zmq.Context.instance().socket(zmq.PULL)
+        self._socket.setsockopt(zmq.LINGER, 0)
+        self._socket.setsockopt(zmq.MAXMSGSIZE, 4 * config.max_message_bytes)
+        try:
+            if config.port == 0:
+                self.port = self._socket.bind_to_random_port(f"tcp://{config.host}")
+            else:
+                self._socket.bind(f"tcp://{config.host}:{config.port}")
+                self.port = config.port
+        except zmq.ZMQError as exc:
+            self._socket.close()
+            raise ConfigError(f"vuer listener: cannot bind {config.host}:{config.port} ({exc})") from None
+        self._closed = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="vuer-listener", daemon=True)
+        self._thread.start()
+
+    def close(self) -> None:
+        self._closed.set()
+        self._thread.join(timeout=2.0)
+        self._socket.close()
+
+    def _run(self) -> None:
+        while not self._closed.is_set():
+            if not self._socket.poll(100):
+                continue
+            parts = self._socket.recv_multipart()
+            if self.config.token:
+                token = parts[0].decode("utf-8", "replace") if len(parts) == 2 else None
+                if not self.config.token_ok(token):
+                    self.source.gate.reject_unauthorized()
+                    continue
+                parts = parts[1:]
+            if len(parts) != 1:
+                self.source.gate.admit(b"", _multipart_error)
+                continue
+            self.source.push(parts[0])
+
+
+def _multipart_error(raw: bytes | str) -> XRFrame | None:
+    raise MessageError("vuer listener: expected a single-frame message (or token + event)")

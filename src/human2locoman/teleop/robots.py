@@ -1,0 +1,100 @@
+"""What the teleop loop drives: the :class:`Robot` interface, the simulation adapter and a kinematic stand-in.
+
+Observations use the env's format: ``{"images": {view: (H, W, 3) uint8}, "proprio": {"body": (6,),
+"eef": (12,), "eef_to_body": (12,), "gripper": (2,)}, "other": {...}}``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+import numpy as np
+
+from human2locoman.data.episode import eef_to_body
+from human2locoman.embodiments import Embodiment
+from human2locoman.errors import ConfigError
+from human2locoman.teleop.mapping import BODY, COMMAND_DIM
+
+Observation = dict[str, Any]
+
+
+class Robot(Protocol):
+    """A robot (or human embodiment) under teleoperation, stepped once per loop tick."""
+
+    def reset(self, seed: int) -> Observation:
+        """Go to a (randomised) reset pose; returns the first observation."""
+        ...
+
+    def default_command(self) -> np.ndarray:
+        """``(20,)`` the command that holds the reset pose: the mapping's ``p0``."""
+        ...
+
+    def step(self, command: np.ndarray) -> Observation:
+        """Track ``command (20,)`` for one tick; returns the new observation."""
+        ...
+
+    def close(self) -> None: ...
+
+
+class EnvRobot:
+    """:class:`Robot` over the simulation env (``sim.env.H2LEnv``): whole-body controller and physics included."""
+
+    def __init__(self, env: Any) -> None:
+        self.env = env
+
+    def reset(self, seed: int) -> Observation:
+        observation, _ = self.env.reset(seed=seed)
+        return dict(observation)
+
+    def default_command(self) -> np.ndarray:
+        return np.asarray(self.env.default_command(), dtype=np.float64)
+
+    def step(self, command: np.ndarray) -> Observation:
+        observation, *_ = self.env.step(command)
+        return dict(observation)
+
+    def close(self) -> None:
+        self.env.close()
+
+
+class KinematicRobot:
+    """A stand-in that reaches every command at once and shows flat grey images (dry runs of an XR setup,
+    tests, benchmarks). Its reset pose is ``reset_command``."""
+
+    def __init__(self, embodiment: Embodiment, reset_command: np.ndarray, image_size: tuple[int, int] = (48, 128)):
+        command = np.asarray(reset_command, dtype=np.float64)
+        if command.shape != (COMMAND_DIM,) or not np.all(np.isfinite(command)):
+            raise ConfigError(f"reset command must be {COMMAND_DIM} finite values, got shape {command.shape}")
+        height, width = image_size
+        if height <= 0 or width <= 0:
+            raise ConfigError(f"image size must be positive, got {image_size}")
+        self.embodiment = embodiment
+        self._reset_command = command.copy()
+        self._command = command.copy()
+        self._images = {
+            view: np.full((height, width if view == "main" else width // 2, 3), 127, dtype=np.uint8)
+            for view in embodiment.images
+        }
+
+    def reset(self, seed: int) -> Observation:
+        self._command = self._reset_command.copy()
+        return self._observation()
+
+    def default_command(self) -> np.ndarray:
+        return self._reset_command.copy()
+
+    def step(self, command: np.ndarray) -> Observation:
+        self._command = np.asarray(command, dtype=np.float64).copy()
+        return self._observation()
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+    def _observation(self) -> Observation:
+        body, eef = self._command[BODY], self._command[6:18]
+        other = {} if self.embodiment.body == "human" else {"joint_pos": np.zeros(18), "joint_vel": np.zeros(18)}
+        return {
+            "images": self._images,
+            "proprio": {"body": body, "eef": eef, "eef_to_body": eef_to_body(body, eef), "gripper": self._command[18:]},
+            "other": other,
+        }
