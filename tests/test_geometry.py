@@ -8,8 +8,7 @@ from hypothesis import strategies as st
 
 from human2locoman import geometry as g
 
-settings.register_profile("h2l", max_examples=60, deadline=None)
-settings.load_profile("h2l")
+PROPERTY = settings(max_examples=60, deadline=None)
 
 ATOL = 1e-9
 angle = st.floats(-np.pi, np.pi, allow_nan=False)
@@ -41,6 +40,7 @@ def same_rotation(q1: np.ndarray, q2: np.ndarray, atol: float = 1e-7) -> bool:
     return bool(np.isclose(abs(np.dot(g.quat_normalize(q1), g.quat_normalize(q2))), 1.0, atol=atol))
 
 
+@PROPERTY
 @given(angle, free_pitch, angle)
 def test_rpy_matrix_round_trip(roll: float, pitch: float, yaw: float) -> None:
     rpy = np.array([roll, pitch, yaw])
@@ -52,6 +52,7 @@ def test_rpy_matrix_round_trip(roll: float, pitch: float, yaw: float) -> None:
     assert np.all(np.abs(back) <= np.pi)
 
 
+@PROPERTY
 @given(angle, free_pitch, angle)
 def test_rpy_convention_is_z_y_x(roll: float, pitch: float, yaw: float) -> None:
     expected = g.rot_z(yaw) @ g.rot_y(pitch) @ g.rot_x(roll)
@@ -60,6 +61,7 @@ def test_rpy_convention_is_z_y_x(roll: float, pitch: float, yaw: float) -> None:
     assert same_rotation(g.rpy_to_quat([roll, pitch, yaw]), g.quat_multiply(z, g.quat_multiply(y, x)))
 
 
+@PROPERTY
 @given(angle, angle, st.sampled_from([np.pi / 2, -np.pi / 2]))
 def test_gimbal_lock(roll: float, yaw: float, pitch: float) -> None:
     matrix = g.rpy_to_matrix([roll, pitch, yaw])
@@ -69,6 +71,7 @@ def test_gimbal_lock(roll: float, yaw: float, pitch: float) -> None:
     np.testing.assert_allclose(g.rpy_to_matrix(back), matrix, atol=1e-7)
 
 
+@PROPERTY
 @given(rotations())
 def test_matrix_rpy_round_trip_for_any_rotation(matrix: np.ndarray) -> None:
     np.testing.assert_allclose(g.rpy_to_matrix(g.matrix_to_rpy(matrix)), matrix, atol=1e-6)
@@ -88,6 +91,7 @@ def test_angles_at_plus_minus_pi() -> None:
         assert np.isclose(abs(quat[1 + axis]), 1.0)
 
 
+@PROPERTY
 @given(st.floats(-50.0, 50.0, allow_nan=False))
 def test_wrap_angle_range_and_equivalence(a: float) -> None:
     wrapped = float(g.wrap_angle(a))
@@ -95,6 +99,7 @@ def test_wrap_angle_range_and_equivalence(a: float) -> None:
     assert np.isclose(np.cos(wrapped), np.cos(a), atol=1e-9) and np.isclose(np.sin(wrapped), np.sin(a), atol=1e-9)
 
 
+@PROPERTY
 @given(quaternions())
 def test_quaternion_matrix_round_trip(q: np.ndarray) -> None:
     matrix = g.quat_to_matrix(q)
@@ -106,6 +111,7 @@ def test_quaternion_matrix_round_trip(q: np.ndarray) -> None:
     np.testing.assert_allclose(g.quat_to_matrix(back), matrix, atol=1e-9)
 
 
+@PROPERTY
 @given(quaternions())
 def test_half_turns_are_stable(q: np.ndarray) -> None:
     axis = q[1:] / max(np.linalg.norm(q[1:]), 1e-9) if np.linalg.norm(q[1:]) > 1e-3 else np.array([0.0, 0.0, 1.0])
@@ -115,6 +121,7 @@ def test_half_turns_are_stable(q: np.ndarray) -> None:
     assert np.isclose(np.linalg.norm(g.matrix_to_axis_angle(half_turn)), np.pi, atol=1e-7)
 
 
+@PROPERTY
 @given(quaternions(), quaternions())
 def test_quaternion_product_matches_matrices(q1: np.ndarray, q2: np.ndarray) -> None:
     product = g.quat_to_matrix(g.quat_multiply(q1, q2))
@@ -122,6 +129,7 @@ def test_quaternion_product_matches_matrices(q1: np.ndarray, q2: np.ndarray) -> 
     np.testing.assert_allclose(g.quat_to_matrix(g.quat_conjugate(q1)), g.quat_to_matrix(q1).T, atol=1e-9)
 
 
+@PROPERTY
 @given(quaternions(), quaternions())
 def test_slerp_endpoints_and_midpoint(q0: np.ndarray, q1: np.ndarray) -> None:
     assert same_rotation(g.slerp(q0, q1, 0.0), q0)
@@ -135,6 +143,7 @@ def test_slerp_endpoints_and_midpoint(q0: np.ndarray, q1: np.ndarray) -> None:
         assert same_rotation(g.slerp(q0, -q1, 0.5), g.slerp(q0, q1, 0.5))
 
 
+@PROPERTY
 @given(quaternions(), quaternions(), unit_interval)
 def test_slerp_moves_at_constant_rate(q0: np.ndarray, q1: np.ndarray, t: float) -> None:
     r0, r1 = g.quat_to_matrix(q0), g.quat_to_matrix(q1)
@@ -142,6 +151,7 @@ def test_slerp_moves_at_constant_rate(q0: np.ndarray, q1: np.ndarray, t: float) 
     assert np.isclose(g.rotation_angle(r0, point), t * g.rotation_angle(r0, r1), atol=1e-6)
 
 
+@PROPERTY
 @given(rotations())
 def test_rot6d_round_trip(matrix: np.ndarray) -> None:
     rot6d = g.matrix_to_rot6d(matrix)
@@ -149,6 +159,7 @@ def test_rot6d_round_trip(matrix: np.ndarray) -> None:
     np.testing.assert_allclose(g.rot6d_to_matrix(rot6d), matrix, atol=1e-9)
 
 
+@PROPERTY
 @given(st.lists(st.floats(-3.0, 3.0, allow_nan=False), min_size=6, max_size=6))
 def test_rot6d_of_any_input_is_a_rotation(values: list[float]) -> None:
     d = np.array(values)
@@ -160,6 +171,7 @@ def test_rot6d_of_any_input_is_a_rotation(values: list[float]) -> None:
     np.testing.assert_allclose(matrix[:, 0], a1 / np.linalg.norm(a1), atol=1e-9)
 
 
+@PROPERTY
 @given(st.lists(st.floats(-3.0, 3.0, allow_nan=False), min_size=3, max_size=3))
 def test_axis_angle_round_trip(values: list[float]) -> None:
     rotvec = np.array(values)
@@ -170,6 +182,7 @@ def test_axis_angle_round_trip(values: list[float]) -> None:
         np.testing.assert_allclose(g.matrix_to_axis_angle(matrix), rotvec, atol=1e-7)
 
 
+@PROPERTY
 @given(poses(), poses(), poses())
 def test_pose_inverse_and_compose(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> None:
     assert g.is_pose(a)
@@ -189,6 +202,7 @@ def test_pose_inverse_and_compose(a: np.ndarray, b: np.ndarray, c: np.ndarray) -
     )
 
 
+@PROPERTY
 @given(poses())
 def test_xyzrpy_pose_round_trip(pose: np.ndarray) -> None:
     np.testing.assert_allclose(g.xyzrpy_to_pose(g.pose_to_xyzrpy(pose)), pose, atol=1e-6)

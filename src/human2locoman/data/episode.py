@@ -184,8 +184,9 @@ class EpisodeFile:
         """``(proprio, actions, other, masks)``: every non-image array, float64 (masks bool)."""
         f = self._file()
         proprio = _read_group(f, schema.PROPRIO_GROUP, np.float64)
-        if "relative" in proprio:
-            proprio.setdefault("eef_to_body", proprio.pop("relative"))
+        for old, new in schema.LEGACY_PROPRIO_NAMES.items():
+            if old in proprio:
+                proprio.setdefault(new, proprio.pop(old))
         actions = _read_group(f, schema.ACTION_GROUP, np.float64)
         other = _read_group(f, schema.OTHER_GROUP, np.float64)
         masks = _read_group(f, schema.MASK_GROUP, bool) or self._embodiment.schema_masks()
@@ -281,7 +282,7 @@ def list_episodes(path: str | Path) -> list[Path]:
         return [path]
     if not path.is_dir():
         raise DataError(path, "no such file or directory")
-    found = [(int(m.group(1)), p) for p in path.iterdir() if (m := schema.EPISODE_PATTERN.match(p.name))]
+    found = [(index, p) for p in path.iterdir() if (index := schema.episode_index(p.name)) is not None]
     return [p for _, p in sorted(found)]
 
 
@@ -295,14 +296,12 @@ def next_episode_index(directory: str | Path) -> int:
     if not directory.is_dir():
         return 0
     for episode in reversed(list_episodes(directory)):
-        index = int(schema.EPISODE_PATTERN.match(episode.name).group(1))  # type: ignore[union-attr]
-        if h5py.is_hdf5(episode):
-            try:
-                open_hdf5(episode).close()
-                return index + 1
-            except DataError:
-                pass
-        log.warning("%s is not a readable episode; its index will be reused", episode)
+        try:
+            open_hdf5(episode).close()
+        except DataError:
+            log.warning("%s is not a readable episode; its index will be reused", episode)
+            continue
+        return int(schema.episode_index(episode.name) or 0) + 1
     return 0
 
 

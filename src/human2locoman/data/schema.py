@@ -29,8 +29,9 @@ PROPRIO_KEYS: Final = {
     "eef_to_body": f"{PROPRIO_GROUP}/eef_to_body",
     "gripper": f"{PROPRIO_GROUP}/gripper",
 }
-LEGACY_PROPRIO_KEYS: Final = {"eef_to_body": f"{PROPRIO_GROUP}/relative"}
+LEGACY_PROPRIO_NAMES: Final = {"relative": "eef_to_body"}
 """Older official files name ``eef_to_body`` ``relative``; readers accept both, writers use the new name."""
+LEGACY_PROPRIO_KEYS: Final = {new: f"{PROPRIO_GROUP}/{old}" for old, new in LEGACY_PROPRIO_NAMES.items()}
 
 ACTION_KEYS: Final = {
     "body": f"{ACTION_GROUP}/body",
@@ -115,3 +116,9 @@ EPISODE_PATTERN: Final = re.compile(r"^episode_(\d+)\.hdf5$")
 def episode_name(index: int) -> str:
     """``episode_{index}.hdf5``."""
     return f"episode_{index}.hdf5"
+
+
+def episode_index(name: str) -> int | None:
+    """``n`` of ``episode_{n}.hdf5``; None for any other file name."""
+    match = EPISODE_PATTERN.match(name)
+    return int(match.group(1)) if match else None
