@@ -48,6 +48,21 @@ def hand_landmarks(wrist: np.ndarray, hand: Hand, pinch_distance: float, touchin
     return geometry.transform_points(wrist, local)
 
 
+def episode_gestures(
+    episodes: int, episode_s: float, first_s: float = 0.5, gap_s: float = 3.1
+) -> list[tuple[float, str]]:
+    """A gesture schedule recording ``episodes`` episodes of about ``episode_s`` each: start (index pinch),
+    then reset-and-save (middle pinch), spaced to respect the 3 s gesture cooldown."""
+    if episodes < 1 or episode_s <= 0:
+        raise ConfigError(f"scripted episodes must be >= 1 and episode_s > 0, got {episodes}, {episode_s}")
+    schedule, start = [], first_s
+    for _ in range(episodes):
+        save = start + max(episode_s, gap_s)
+        schedule += [(start, "index"), (save, "middle")]
+        start = save + gap_s
+    return schedule
+
+
 class ScriptedOperator:
     """A human operator as functions of time ``t`` (s), in a Z-up world; the default stands still.
 

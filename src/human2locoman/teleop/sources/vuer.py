@@ -166,21 +166,22 @@ class VuerSource:
 
 
 class VuerListener:
-    """Receives Vuer events as JSON over a ZeroMQ PULL socket (bound per ``config``) into a :class:`VuerSource`.
+    """An :class:`XRSource`: Vuer events as JSON over a ZeroMQ PULL socket (bound per ``config``), parsed by
+    a :class:`VuerSource`.
 
     Without a token a message is one frame, the JSON event; with a token it is two frames, token then
     event, and a message with a wrong or missing token is counted as unauthorized and dropped.
     """
 
-    def __init__(self, source: VuerSource, config: ListenerConfig) -> None:
-        self.source = source
+    def __init__(self, config: ListenerConfig) -> None:
+        self.source = VuerSource(max_message_bytes=config.max_message_bytes)
         self.config = config
         self._socket: zmq.Socket[bytes] = zmq.Context.instance().socket(zmq.PULL)
         self._socket.setsockopt(zmq.LINGER, 0)
         self._socket.setsockopt(zmq.MAXMSGSIZE, 4 * config.max_message_bytes)
         try:
             if config.port == 0:
-                self.port = self._socket.bind_to_random_port(f"tcp://{config.host}")
+                self.port: int = self._socket.bind_to_random_port(f"tcp://{config.host}")
             else:
                 self._socket.bind(f"tcp://{config.host}:{config.port}")
                 self.port = config.port
@@ -190,6 +191,13 @@ class VuerListener:
         self._closed = threading.Event()
         self._thread = threading.Thread(target=self._run, name="vuer-listener", daemon=True)
         self._thread.start()
+
+    @property
+    def stats(self) -> MessageStats:
+        return self.source.stats
+
+    def poll(self) -> XRFrame | None:
+        return self.source.poll()
 
     def close(self) -> None:
         self._closed.set()
