@@ -1,0 +1,220 @@
+"""The gymnasium environment: a LocoMan robot or a human demonstrator in a composed MuJoCo world.
+
+``step(command)`` takes the 20-value unified-frame command
+``[body xyz rpy (6) | right eef xyz rpy (6) | left eef xyz rpy (6) | grippers right, left (2)]``; for the
+human it drives the head (body), the wrists (eef) and the pinch (gripper, on the gripper-angle scale).
+Each env step runs ``physics_hz / fps`` physics steps (400 Hz, robot controller included); a rate that
+does not divide evenly is spread exactly over steps (e.g. 13, 13, 14, ... at 30 Hz).
+
+Observations follow the official episode schema for the embodiment (paper Table I), unified frame,
+xyz + rpy, float64::
+
+    {"images": {"main": (H, W, 3) uint8, "wrist": (h, w, 3) uint8 (robot unimanual: the active arm)},
+     "proprio": {"body": (6,), "eef": (12,), "eef_to_body": (12,), "gripper": (2,)},
+     "other": {"right_hand_joints", "left_hand_joints": (75,)} (human) | {"joint_pos", "joint_vel": (18,)}}
+
+The reward is 0 and episodes never terminate: tasks (built on ``EnvConfig.objects``) define success.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any, Literal, Protocol
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from human2locoman.data.episode import eef_to_body
+from human2locoman.data.schema import OTHER_BY_BODY, OTHER_DIMS, PROPRIO_DIMS
+from human2locoman.embodiments import Embodiment, default_registry
+from human2locoman.errors import ConfigError, UserError
+from human2locoman.sim.cameras import CameraRig, RenderConfig
+from human2locoman.sim.human import HumanConfig, HumanDemonstrator
+from human2locoman.sim.scene import Body, ObjectSpec, build_model
+
+Mode = Literal["unimanual-right", "unimanual-left", "bimanual"]
+MODES: tuple[Mode, ...] = ("unimanual-right", "unimanual-left", "bimanual")
+COMMAND_DIM = 20
+POSITION_LIMIT = 3.0
+"""Bound (m) of every commanded position in the action space."""
+GRIPPER_LIMITS = (0.0, 1.8)
+
+
+class CommandError(UserError):
+    """A command that is not 20 finite values."""
+
+
+class Agent(Protocol):
+    """What the env needs from an embodiment: the robot (``sim.robot.LocoManRobot``) or the human."""
+
+    def reset(self, mode: str, rng: np.random.Generator) -> None: ...
+
+    def set_target(self, command: np.ndarray) -> None: ...
+
+    def step(self) -> None: ...
+
+    def default_command(self) -> np.ndarray: ...
+
+    def state(self) -> Any: ...
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """One simulated embodiment in one mode, its rates, images and task objects."""
+
+    embodiment: Body = "human"
+    mode: Mode = "bimanual"
+    fps: float = 30.0
+    physics_hz: float = 400.0
+    render: RenderConfig = field(default_factory=RenderConfig.quick)
+    objects: tuple[ObjectSpec, ...] = ()
+    max_episode_steps: int | None = None
+    human: HumanConfig = field(default_factory=HumanConfig)
+
+    def __post_init__(self) -> None:
+        if self.embodiment not in ("human", "locoman"):
+            raise ConfigError(f"env.embodiment must be 'human' or 'locoman', got {self.embodiment!r}")
+        if self.mode not in MODES:
+            raise ConfigError(f"env.mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if not (np.isfinite(self.fps) and self.fps > 0):
+            raise ConfigError(f"env.fps must be positive, got {self.fps}")
+        if not (np.isfinite(self.physics_hz) and self.physics_hz >= self.fps):
+            raise ConfigError(f"env.physics_hz must be >= fps ({self.fps}), got {self.physics_hz}")
+        if self.max_episode_steps is not None and self.max_episode_steps <= 0:
+            raise ConfigError(f"env.max_episode_steps must be positive, got {self.max_episode_steps}")
+
+    @classmethod
+    def quick(cls, embodiment: Body = "human", mode: Mode = "bimanual", **overrides: Any) -> EnvConfig:
+        """30 Hz, small images, no shadows or reflections."""
+        return cls(embodiment=embodiment, mode=mode, **{"fps": 30.0, "render": RenderConfig.quick(), **overrides})
+
+    @classmethod
+    def full(cls, embodiment: Body = "human", mode: Mode = "bimanual", **overrides: Any) -> EnvConfig:
+        """The paper's 60 Hz and recorded resolution."""
+        return cls(embodiment=embodiment, mode=mode, **{"fps": 60.0, "render": RenderConfig.full(), **overrides})
+
+    @property
+    def spec(self) -> Embodiment:
+        """The Table I embodiment (views, masks) this env produces data for."""
+        return default_registry().find(self.embodiment, self.mode)
+
+
+class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
+    """Gymnasium env over :class:`EnvConfig`; ``render()`` returns the third-person RGB view."""
+
+    def __init__(self, config: EnvConfig | None = None, render_mode: str | None = "rgb_array") -> None:
+        self.config = config or EnvConfig()
+        self.render_mode = render_mode
+        self.embodiment = self.config.spec
+        self.metadata = {"render_modes": ["rgb_array"], "render_fps": self.config.fps}
+        self.model = build_model(self.config.embodiment, self.config.objects, self.config.render.largest())
+        self.model.opt.timestep = 1.0 / self.config.physics_hz
+        self.data = mujoco.MjData(self.model)
+        self.agent: Agent = self._make_agent()
+        self.cameras = CameraRig(self.model, self.config.render)
+        self._substeps_per_step = Fraction(self.config.physics_hz).limit_denominator(10**6) / Fraction(
+            self.config.fps
+        ).limit_denominator(10**6)
+        self._steps = 0
+        self.observation_space = self._observation_space()
+        low = np.concatenate([np.tile([-POSITION_LIMIT] * 3 + [-np.pi] * 3, 3), [GRIPPER_LIMITS[0]] * 2])
+        high = np.concatenate([np.tile([POSITION_LIMIT] * 3 + [np.pi] * 3, 3), [GRIPPER_LIMITS[1]] * 2])
+        self.action_space = spaces.Box(low=low, high=high, dtype=np.float64)
+
+    @property
+    def active_arms(self) -> tuple[str, ...]:
+        return self.embodiment.active_arms
+
+    def default_command(self) -> np.ndarray:
+        """``(20,)`` the command that holds the reset posture."""
+        return np.asarray(self.agent.default_command(), dtype=np.float64).copy()
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        """Reset physics and the embodiment to a randomised reset pose; no ``options`` are defined yet."""
+        super().reset(seed=seed)
+        if options:
+            raise ConfigError(f"env.reset: unknown option(s) {sorted(options)}")
+        mujoco.mj_resetData(self.model, self.data)
+        self.agent.reset(self.config.mode, self.np_random)
+        mujoco.mj_forward(self.model, self.data)
+        self._steps = 0
+        return self.observation(), self._info(0)
+
+    def step(self, command: np.ndarray) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        """Track ``command (20,)`` for one data step (``physics_hz / fps`` physics steps)."""
+        target = np.asarray(command, dtype=np.float64)
+        if target.shape != (COMMAND_DIM,) or not np.all(np.isfinite(target)):
+            raise CommandError(f"command must be {COMMAND_DIM} finite values, got shape {target.shape}")
+        self.agent.set_target(target)
+        substeps = self._substeps(self._steps)
+        for _ in range(substeps):
+            self.agent.step()
+        self._steps += 1
+        limit = self.config.max_episode_steps
+        truncated = limit is not None and self._steps >= limit
+        return self.observation(), 0.0, False, truncated, self._info(substeps)
+
+    def observation(self) -> dict[str, Any]:
+        """The schema's modalities for this embodiment, now."""
+        state = self.agent.state()
+        body = np.asarray(state.body, dtype=np.float64)
+        eef = np.asarray(state.eef, dtype=np.float64)
+        images = {"main": self.cameras.main(self.data)}
+        if self.embodiment.has_image("wrist"):
+            images["wrist"] = self.cameras.wrist(self.data, self.active_arms[0])
+        return {
+            "images": images,
+            "proprio": {
+                "body": body,
+                "eef": eef,
+                "eef_to_body": eef_to_body(body, eef),
+                "gripper": np.asarray(state.gripper, dtype=np.float64),
+            },
+            "other": {key: np.asarray(value, dtype=np.float64) for key, value in state.other.items()},
+        }
+
+    def render(self) -> np.ndarray:
+        """``(H, W, 3)`` uint8 third-person view."""
+        return self.cameras.third_person(self.data)
+
+    def close(self) -> None:
+        self.cameras.close()
+        super().close()
+
+    def _substeps(self, step: int) -> int:
+        rate = self._substeps_per_step
+        return int((step + 1) * rate) - int(step * rate)
+
+    def _info(self, substeps: int) -> dict[str, Any]:
+        return {"time": float(self.data.time), "physics_steps": substeps, "embodiment": self.embodiment.name}
+
+    def _make_agent(self) -> Agent:
+        if self.config.embodiment == "human":
+            return HumanDemonstrator(self.model, self.data, self.config.human)
+        from human2locoman.sim.robot import LocoManRobot
+
+        return LocoManRobot(self.model, self.data)
+
+    def _observation_space(self) -> spaces.Dict:
+        render = self.config.render
+        images: dict[str, spaces.Space[Any]] = {"main": spaces.Box(0, 255, (*render.main, 3), dtype=np.uint8)}
+        if self.embodiment.has_image("wrist"):
+            images["wrist"] = spaces.Box(0, 255, (*render.wrist, 3), dtype=np.uint8)
+
+        def vector(dim: int) -> spaces.Box:
+            return spaces.Box(-np.inf, np.inf, (dim,), dtype=np.float64)
+
+        return spaces.Dict(
+            {
+                "images": spaces.Dict(images),
+                "proprio": spaces.Dict({name: vector(dim) for name, dim in PROPRIO_DIMS.items()}),
+                "other": spaces.Dict(
+                    {name: vector(OTHER_DIMS[name]) for name in OTHER_BY_BODY[self.config.embodiment]}
+                ),
+            }
+        )

@@ -1,0 +1,213 @@
+"""The human demonstrator in simulation (``assets/human.xml``), driven by the same 20-value command as the robot.
+
+Command (unified frame, paper eq. 3): ``[head xyz rpy | right wrist xyz rpy | left wrist xyz rpy | grasp right,
+left]``. The head is posed directly; each wrist target moves a mocap body to which the physical hand is
+welded; the grasp value is on the gripper scale (rad, 0.01 closed .. 1.8 open) and sets the thumb-index
+distance the two finger servos close to, the inverse of the teleoperation mapping of eq. 1.
+
+The unified frame is the head frame at reset made level: origin at the reset head position, x the gaze
+projected on the ground, z up. :meth:`HumanDemonstrator.state` reports in it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from human2locoman import geometry
+from human2locoman.errors import ConfigError
+from human2locoman.teleop.mapping import MappingConfig
+from human2locoman.teleop.xr import UnifiedFrame
+
+HANDS = ("right", "left")
+NUM_LANDMARKS = 25
+FINGER_CLOSURE: dict[str, tuple[float, float]] = {"index_curl": (0.0, 1.8), "thumb_flex": (1.0, 0.1)}
+"""Joint angle (rad) of each actuated finger at closure 0 (open) and 1 (tips touching)."""
+CLOSURE_SAMPLES = 41
+TORSO_OFFSET = np.array([-0.08, 0.0, -0.35])
+"""Torso (visual only) relative to the head, in the head's level frame."""
+
+
+@dataclass(frozen=True)
+class HumanConfig:
+    """Reset posture of the demonstrator and its randomisation (uniform, +- each range)."""
+
+    head_height: float = 1.55
+    head_pitch: float = 0.6
+    position_range: float = 0.01
+    pitch_range: float = 0.03
+    yaw_range: float = 0.03
+    wrist_forward: float = 0.4
+    wrist_side: float = 0.17
+    wrist_drop: float = 0.5
+    wrist_pitch: float = 0.5
+    pinch: MappingConfig = field(default_factory=MappingConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("head_height", "position_range", "pitch_range", "yaw_range", "wrist_forward", "wrist_drop"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ConfigError(f"human.{name} must be finite and >= 0, got {value}")
+        for name in ("head_pitch", "wrist_side", "wrist_pitch"):
+            if not np.isfinite(getattr(self, name)):
+                raise ConfigError(f"human.{name} must be finite")
+
+
+@dataclass(frozen=True)
+class HumanState:
+    """Proprioception of the demonstrator in the unified frame.
+
+    ``body (6,)`` head xyz+rpy, ``eef (12,)`` right then left wrist, ``gripper (2,)`` grasp state on the
+    gripper scale from the thumb-index distance, ``landmarks (2, 25, 3)`` right and left hand landmarks.
+    """
+
+    body: np.ndarray
+    eef: np.ndarray
+    gripper: np.ndarray
+    landmarks: np.ndarray
+
+    @property
+    def other(self) -> dict[str, np.ndarray]:
+        """The schema's ``other/`` streams: ``right_hand_joints`` and ``left_hand_joints``, (75,) each."""
+        return {f"{hand}_hand_joints": self.landmarks[i].reshape(-1) for i, hand in enumerate(HANDS)}
+
+
+class HumanDemonstrator:
+    """Head and hands of ``human.xml`` inside a composed world (``model``, ``data``)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, config: HumanConfig | None = None) -> None:
+        self.model = model
+        self.data = data
+        self.config = config or HumanConfig()
+        self._head_mocap = _mocap_id(model, "head")
+        self._torso_mocap = _mocap_id(model, "torso")
+        self._wrist_mocap = [_mocap_id(model, f"{hand}_wrist_target") for hand in HANDS]
+        self._hand_body = [model.body(f"{hand}_hand").id for hand in HANDS]
+        self._hand_qpos = [model.joint(f"{hand}_hand_free").qposadr[0] for hand in HANDS]
+        self._hand_qvel = [model.joint(f"{hand}_hand_free").dofadr[0] for hand in HANDS]
+        self._finger_qpos = {(hand, j): model.joint(f"{hand}_{j}").qposadr[0] for hand in HANDS for j in FINGER_CLOSURE}
+        self._servo = {
+            (hand, j): model.actuator(f"{hand}_{j.split('_')[0]}_servo").id for hand in HANDS for j in FINGER_CLOSURE
+        }
+        self._tips = np.array([[model.site(f"{hand}_{f}_tip").id for f in ("thumb", "index")] for hand in HANDS])
+        self._landmarks = np.array([[model.site(f"{hand}_lm{k}").id for k in range(NUM_LANDMARKS)] for hand in HANDS])
+        self._closure, self._closure_distance = self._closure_table()
+        self.frame = UnifiedFrame(origin=np.eye(4))
+        self._world_to_unified = np.eye(4)
+        self._reset_head = np.array([0.0, 0.0, 0.0, 0.0, self.config.head_pitch, 0.0])
+        self.mode = "bimanual"
+
+    def reset(self, mode: str, rng: np.random.Generator) -> None:
+        """Pose head and hands at a randomised reset posture (after ``mj_resetData``); ``mode`` only picks
+        where the idle hand rests."""
+        cfg = self.config
+        head_pos = np.array([0.0, 0.0, cfg.head_height]) + rng.uniform(-cfg.position_range, cfg.position_range, 3)
+        head_rpy = np.array(
+            [
+                0.0,
+                cfg.head_pitch + rng.uniform(-cfg.pitch_range, cfg.pitch_range),
+                rng.uniform(-cfg.yaw_range, cfg.yaw_range),
+            ]
+        )
+        head = geometry.make_pose(geometry.rpy_to_matrix(head_rpy), head_pos)
+        self.frame = UnifiedFrame.from_head(head)
+        self._world_to_unified = geometry.pose_inverse(self.frame.origin)
+        self._reset_head = geometry.pose_to_xyzrpy(self._world_to_unified @ head)
+        self.mode = mode
+        command = self.default_command()
+        self.set_target(command)
+        for i in range(len(HANDS)):
+            adr = self._hand_qpos[i]
+            self.data.qpos[adr : adr + 3] = self.data.mocap_pos[self._wrist_mocap[i]]
+            self.data.qpos[adr + 3 : adr + 7] = self.data.mocap_quat[self._wrist_mocap[i]]
+            self.data.qvel[self._hand_qvel[i] : self._hand_qvel[i] + 6] = 0.0
+        for key, adr in self._finger_qpos.items():
+            self.data.qpos[adr] = self.data.ctrl[self._servo[key]]
+        mujoco.mj_forward(self.model, self.data)
+
+    def default_command(self) -> np.ndarray:
+        """``(20,)`` the reset posture: head still, active hands in front over the workspace, grasp open;
+        in unimanual modes the idle hand rests at the side."""
+        cfg = self.config
+        command = np.zeros(20)
+        command[0:6] = self._reset_head
+        for i, hand in enumerate(HANDS):
+            side = 1.0 if hand == "left" else -1.0
+            active = self.mode in ("bimanual", f"unimanual-{hand}")
+            if active:
+                pose = [cfg.wrist_forward, side * cfg.wrist_side, -cfg.wrist_drop, 0.0, cfg.wrist_pitch, 0.0]
+            else:
+                pose = [0.05, side * 0.3, -0.75, 0.0, 1.2, 0.0]
+            command[6 + 6 * i : 12 + 6 * i] = pose
+            command[18 + i] = cfg.pinch.gripper_open_rad
+        return command
+
+    def set_target(self, command: np.ndarray) -> None:
+        """Apply a ``(20,)`` unified-frame command (validated by the caller)."""
+        origin = self.frame.origin
+        head = origin @ geometry.xyzrpy_to_pose(command[0:6])
+        self.data.mocap_pos[self._head_mocap] = head[:3, 3]
+        self.data.mocap_quat[self._head_mocap] = geometry.matrix_to_quat(head[:3, :3])
+        level = UnifiedFrame.from_head(head).origin
+        self.data.mocap_pos[self._torso_mocap] = level[:3, 3] + level[:3, :3] @ TORSO_OFFSET
+        self.data.mocap_quat[self._torso_mocap] = geometry.matrix_to_quat(level[:3, :3])
+        for i, hand in enumerate(HANDS):
+            wrist = origin @ geometry.xyzrpy_to_pose(command[6 + 6 * i : 12 + 6 * i])
+            self.data.mocap_pos[self._wrist_mocap[i]] = wrist[:3, 3]
+            self.data.mocap_quat[self._wrist_mocap[i]] = geometry.matrix_to_quat(wrist[:3, :3])
+            closure = self.closure_for_grasp(float(command[18 + i]))
+            for joint, (open_angle, closed_angle) in FINGER_CLOSURE.items():
+                self.data.ctrl[self._servo[(hand, joint)]] = open_angle + closure * (closed_angle - open_angle)
+
+    def step(self) -> None:
+        """One physics step."""
+        mujoco.mj_step(self.model, self.data)
+
+    def state(self) -> HumanState:
+        """Head, wrists, grasp state and hand landmarks in the unified frame."""
+        to_unified = self._world_to_unified
+        body = geometry.pose_to_xyzrpy(to_unified @ self.head_world())
+        eef = np.concatenate([geometry.pose_to_xyzrpy(to_unified @ self._body_world(b)) for b in self._hand_body])
+        gripper = np.array([self.config.pinch.gripper_angle(float(d)) for d in self.tip_distance()])
+        landmarks = geometry.transform_points(to_unified, self.data.site_xpos[self._landmarks])
+        return HumanState(body=body, eef=eef, gripper=gripper, landmarks=landmarks)
+
+    def tip_distance(self) -> np.ndarray:
+        """``(2,)`` thumb-index tip distance (m) of the right and left hand."""
+        tips = self.data.site_xpos[self._tips]
+        return np.linalg.norm(tips[:, 0] - tips[:, 1], axis=-1)
+
+    def closure_for_grasp(self, grasp: float) -> float:
+        """Finger closure in [0, 1] whose free-hand tip distance is the one the grasp value stands for."""
+        pinch = self.config.pinch
+        fraction = (grasp - pinch.gripper_closed_rad) / (pinch.gripper_open_rad - pinch.gripper_closed_rad)
+        distance = pinch.tip_closed_m + np.clip(fraction, 0.0, 1.0) * (pinch.tip_open_m - pinch.tip_closed_m)
+        return float(np.interp(distance, self._closure_distance, self._closure))
+
+    def head_world(self) -> np.ndarray:
+        """``(4, 4)`` head pose in the world."""
+        return self._body_world(self.model.body("head").id)
+
+    def _body_world(self, body_id: int) -> np.ndarray:
+        return geometry.make_pose(self.data.xmat[body_id].reshape(3, 3), self.data.xpos[body_id])
+
+    def _closure_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Free-hand thumb-index distance over closure, sorted by distance for interpolation."""
+        scratch = mujoco.MjData(self.model)
+        closure = np.linspace(0.0, 1.0, CLOSURE_SAMPLES)
+        distance = np.empty_like(closure)
+        for k, c in enumerate(closure):
+            for (_, joint), adr in self._finger_qpos.items():
+                open_angle, closed_angle = FINGER_CLOSURE[joint]
+                scratch.qpos[adr] = open_angle + c * (closed_angle - open_angle)
+            mujoco.mj_kinematics(self.model, scratch)
+            tips = scratch.site_xpos[self._tips[0]]
+            distance[k] = np.linalg.norm(tips[0] - tips[1])
+        order = np.argsort(distance)
+        return closure[order], distance[order]
+
+
+def _mocap_id(model: mujoco.MjModel, body: str) -> int:
+    return int(model.body_mocapid[model.body(body).id])
