@@ -283,6 +283,16 @@ def test_episode_rejects_inconsistent_streams() -> None:
         Episode(good.embodiment, 0.0, good.images, good.proprio, good.actions)
 
 
+def test_schema_widths_agree_with_the_registry_layouts() -> None:
+    modalities = default_registry().modalities
+    assert {m.name: m.dim for m in modalities.proprio} == schema.PROPRIO_DIMS
+    assert {m.name: m.dim for m in modalities.actions} == schema.ACTION_DIMS
+    assert set(schema.IMAGE_KEYS) == {spec.name for spec in modalities.images}
+    masks = default_registry()["locoman_unimanual_right"].schema_masks()
+    assert {name: mask.shape[0] for name, mask in masks.items()} == schema.MASK_DIMS
+    assert set(schema.MASK_KEYS) == set(schema.MASK_DIMS)
+
+
 def test_eef_to_body_matches_pose_algebra() -> None:
     rng = np.random.default_rng(5)
     body = np.concatenate([rng.normal(size=(7, 3)), rng.uniform(-3, 3, size=(7, 3))], axis=-1)

@@ -51,7 +51,7 @@ def check_episode(path: str | Path, *, registry: Registry | None = None) -> list
     """Every problem of one episode file (an empty list when it is clean)."""
     path = Path(path)
     if not path.is_file():
-        return [Problem(str(path), "", "no such file")]
+        return [Problem(str(path), "", "not a file" if path.exists() else "no such file")]
     if not h5py.is_hdf5(path):
         return [Problem(str(path), "", "not an HDF5 file")]
     try:
@@ -76,9 +76,8 @@ class _Checker:
     def run(self) -> list[Problem]:
         attrs = dict(self.f.attrs)
         self.check_attributes(attrs)
-        body_key = schema.PROPRIO_KEYS["body"]
-        body = self.dataset(body_key)
-        if body is not None and body.ndim >= 1:
+        body = self.f.get(schema.PROPRIO_KEYS["body"])
+        if isinstance(body, h5py.Dataset) and body.ndim >= 1:
             self.length = int(body.shape[0])
         masks = self.check_masks()
         embodiment = self.resolve(attrs, masks)
