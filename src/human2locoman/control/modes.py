@@ -1,0 +1,145 @@
+"""Operation modes: their nominal postures, contact sets and the scripted transitions between them.
+
+Postures are defined for the robot alone, trunk above the world origin facing +x, and solved kinematically
+(the WBC's own prioritized IK) so that the centre of mass lies over the support polygon. Bimanual mode is a
+supported sitting posture: the trunk pitched up, its rear corners and the hind knees (thighs lying forward
+on the ground) carry the load, both front legs manipulate; see docs in ``LocoManRobot``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from human2locoman.errors import ConfigError
+
+Array = NDArray[np.float64]
+
+MODES = ("stance", "unimanual-right", "unimanual-left", "bimanual")
+FOLDED_ARM = (-3.1, 0.0, 0.0)
+MANIPULATION_ARM = (-np.pi / 8, 0.0, 1.57)
+STANCE_LEG = (0.0, 0.9, -1.8)
+LIFTED_FRONT_LEG = (0.0, -0.3, -1.1)
+STANCE_HEIGHT = 0.2848
+BIMANUAL_PITCH = -1.0
+SITTING_HIND_LEG = (0.0, -0.48, -1.6)
+SITTING_FRONT_LEG = (0.0, 0.3, -1.5)
+TORSO_RPY_RANGE = (0.40, 0.25, 0.40)
+
+
+@dataclass(frozen=True)
+class ModeSpec:
+    """Which points touch the ground, which points are placed and which manipulators track poses.
+
+    ``contacts`` / ``points`` are site names (feet, knees, trunk corners); ``arms`` flags (right, left);
+    ``joints (18,)`` the initial guess of the posture; ``torso_rpy`` the nominal trunk orientation;
+    ``balance`` whether the trunk's horizontal position is solved to put the centre of mass over the
+    support polygon's centroid.
+    """
+
+    name: str
+    contacts: tuple[str, ...]
+    points: tuple[str, ...]
+    arms: tuple[bool, bool]
+    joints: tuple[float, ...]
+    torso_rpy: tuple[float, float, float]
+    torso_height: float
+    balance: bool
+
+
+def _joints(legs: tuple[tuple[float, float, float], ...], arms: tuple[tuple[float, float, float], ...]) -> tuple:
+    return tuple(float(v) for part in (*legs, *arms) for v in part)
+
+
+def _mirror_leg(leg: tuple[float, float, float]) -> tuple[float, float, float]:
+    return (-leg[0], leg[1], leg[2])
+
+
+def _mirror_arm(arm: tuple[float, float, float]) -> tuple[float, float, float]:
+    return (arm[0], -arm[1], -arm[2])
+
+
+def mode_spec(mode: str) -> ModeSpec:
+    """The specification of ``mode`` (one of ``MODES``)."""
+    s, folded = STANCE_LEG, FOLDED_ARM
+    if mode == "stance":
+        return ModeSpec(
+            mode, ("FR_foot", "FL_foot", "RR_foot", "RL_foot"), (), (False, False),
+            _joints((s, s, s, s), (folded, _mirror_arm(folded))), (0.0, 0.0, 0.0), STANCE_HEIGHT, False,
+        )  # fmt: skip
+    if mode == "unimanual-right":
+        return ModeSpec(
+            mode, ("FL_foot", "RR_foot", "RL_foot"), (), (True, False),
+            _joints((LIFTED_FRONT_LEG, s, s, s), (MANIPULATION_ARM, _mirror_arm(folded))),
+            (0.0, 0.0, 0.0), STANCE_HEIGHT, True,
+        )  # fmt: skip
+    if mode == "unimanual-left":
+        return ModeSpec(
+            mode, ("FR_foot", "RR_foot", "RL_foot"), (), (False, True),
+            _joints((s, _mirror_leg(LIFTED_FRONT_LEG), s, s), (folded, _mirror_arm(MANIPULATION_ARM))),
+            (0.0, 0.0, 0.0), STANCE_HEIGHT, True,
+        )  # fmt: skip
+    if mode == "bimanual":
+        front, hind = SITTING_FRONT_LEG, SITTING_HIND_LEG
+        return ModeSpec(
+            mode, ("seat_right", "seat_left", "RR_knee", "RL_knee"), ("RR_foot", "RL_foot"), (True, True),
+            _joints((front, _mirror_leg(front), hind, _mirror_leg(hind)),
+                    (MANIPULATION_ARM, _mirror_arm(MANIPULATION_ARM))),
+            (0.0, BIMANUAL_PITCH, 0.0), 0.0, False,
+        )  # fmt: skip
+    raise ConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+
+
+@dataclass(frozen=True)
+class Keyframe:
+    """One segment of a scripted transition: the targets move to this keyframe's in ``duration`` seconds.
+
+    Targets are assembled from the nominal targets of named modes: the torso pose of ``torso``, the ground
+    contacts of ``contacts``, the placed ``points`` (site names) at their positions in ``points_at``'s
+    posture, manipulator joints of ``arm_posture``'s posture, and end-effector tracking where ``arms``.
+    """
+
+    duration: float
+    torso: str
+    contacts: str
+    points: tuple[str, ...]
+    points_at: str
+    arm_posture: str
+    arms: tuple[bool, bool]
+
+
+def _unimanual_keyframes(mode: str, seconds: float) -> list[Keyframe]:
+    """stance -> unimanual: shift the torso over three feet, lift the foot, unfold, then track the gripper."""
+    spec = mode_spec(mode)
+    foot = "FR_foot" if spec.arms[0] else "FL_foot"
+    none = (False, False)
+    return [
+        Keyframe(seconds, mode, "stance", (), mode, "stance", none),
+        Keyframe(seconds, mode, mode, (foot,), mode, "stance", none),
+        Keyframe(seconds, mode, mode, (foot,), mode, mode, none),
+        Keyframe(seconds / 4, mode, mode, (), mode, mode, spec.arms),
+    ]
+
+
+def transition_keyframes(start: str, goal: str, seconds: float) -> list[Keyframe]:
+    """The scripted keyframes from mode ``start`` to mode ``goal`` (through stance when neither is stance)."""
+    for name in (start, goal):
+        mode_spec(name)
+    if start == goal:
+        return []
+    if start != "stance" and goal != "stance":
+        return transition_keyframes(start, "stance", seconds) + transition_keyframes("stance", goal, seconds)
+    if goal == "bimanual" or start == "bimanual":
+        raise ConfigError("transitions to and from bimanual are not scripted yet; use reset(mode='bimanual')")
+    if start == "stance":
+        return _unimanual_keyframes(goal, seconds)
+    spec = mode_spec(start)
+    foot = "FR_foot" if spec.arms[0] else "FL_foot"
+    none = (False, False)
+    return [
+        Keyframe(seconds, start, start, (foot,), start, "stance", none),
+        Keyframe(seconds, start, start, (foot,), "stance", "stance", none),
+        Keyframe(seconds, "stance", "stance", (), "stance", "stance", none),
+    ]

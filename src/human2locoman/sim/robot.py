@@ -1,0 +1,530 @@
+"""The LocoMan robot in MuJoCo: names, constants, and ``LocoManRobot``, the controller-driven wrapper."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from human2locoman import geometry
+from human2locoman.control.config import ControllerConfig, RobotConfig
+from human2locoman.control.kinematics import RobotLayout, robot_com
+from human2locoman.control.modes import TORSO_RPY_RANGE, Keyframe, ModeSpec, mode_spec, transition_keyframes
+from human2locoman.control.safety import SafetyFilter, SafetyReport
+from human2locoman.control.smoothing import step_command
+from human2locoman.control.wbc import WbcTargets, WholeBodyController
+from human2locoman.errors import UserError
+
+ASSETS = Path(str(resources.files("human2locoman.sim") / "assets"))
+LOCOMAN_XML = ASSETS / "locoman.xml"
+SCENE_XML = ASSETS / "locoman_scene.xml"
+
+LEGS = ("FR", "FL", "RR", "RL")
+ARMS = ("right", "left")
+LEG_JOINTS = tuple(f"{leg}_{part}_joint" for leg in LEGS for part in ("hip", "thigh", "calf"))
+ARM_JOINTS = tuple(f"{arm}_manipulator_joint{i}" for arm in ARMS for i in (1, 2, 3))
+JOINT_NAMES = LEG_JOINTS + ARM_JOINTS
+GRIPPER_JOINTS = ("right_gripper_joint", "left_gripper_joint")
+ACTUATOR_NAMES = tuple(f"{leg}_{part}" for leg in LEGS for part in ("hip", "thigh", "calf")) + tuple(
+    f"{arm}_manipulator{i}" for arm in ARMS for i in (1, 2, 3)
+)
+GRIPPER_ACTUATORS = ("right_gripper", "left_gripper")
+TRUNK_SITE = "trunk"
+FOOT_SITES = tuple(f"{leg}_foot" for leg in LEGS)
+KNEE_SITES = tuple(f"{leg}_knee" for leg in LEGS)
+EEF_SITES = ("right_eef", "left_eef")
+SEAT_SITES = ("seat_right", "seat_left")
+MAIN_CAMERAS = ("main_left", "main_right")
+WRIST_CAMERAS = ("right_wrist", "left_wrist")
+
+GRIPPER_CLOSED = 0.01
+GRIPPER_OPEN = 1.8
+STANDING_HEIGHT = 0.28
+DEFAULT_LEG_POSE = (0.0, 0.9, -1.8)
+TOTAL_MASS = 13.28
+
+
+def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
+    index = mujoco.mj_name2id(model, kind, name)
+    if index < 0:
+        raise KeyError(f"model has no {kind.name.lower().removeprefix('mjobj_')} named {name!r}")
+    return int(index)
+
+
+def robot_layout(model: mujoco.MjModel, prefix: str = "") -> RobotLayout:
+    """Resolve the robot's ids in ``model`` (names optionally prefixed, e.g. by ``MjSpec.attach``)."""
+
+    def ids(kind: mujoco.mjtObj, names: tuple[str, ...]) -> np.ndarray:
+        return np.array([_id(model, kind, prefix + n) for n in names], dtype=np.int64)
+
+    joints = ids(mujoco.mjtObj.mjOBJ_JOINT, JOINT_NAMES)
+    grippers = ids(mujoco.mjtObj.mjOBJ_JOINT, GRIPPER_JOINTS)
+    actuators = ids(mujoco.mjtObj.mjOBJ_ACTUATOR, ACTUATOR_NAMES)
+    trunk = _id(model, mujoco.mjtObj.mjOBJ_BODY, prefix + "trunk")
+    root = int(model.body_jntadr[trunk])
+    if root < 0 or model.jnt_type[root] != mujoco.mjtJoint.mjJNT_FREE:
+        raise KeyError("the robot's trunk has no free joint")
+    base_dof = int(model.jnt_dofadr[root])
+    joint_dof = model.jnt_dofadr[joints].astype(np.int64)
+    bodies = np.array([b for b in range(model.nbody) if _descends(model, b, trunk)], dtype=np.int64)
+    return RobotLayout(
+        trunk_body=trunk,
+        base_qpos=int(model.jnt_qposadr[root]),
+        base_dof=base_dof,
+        joint_qpos=model.jnt_qposadr[joints].astype(np.int64),
+        joint_dof=joint_dof,
+        joint_range=model.jnt_range[joints].copy(),
+        dofs=np.concatenate([np.arange(base_dof, base_dof + 6), joint_dof]),
+        actuators=actuators,
+        kp=model.actuator_gainprm[actuators, 0].copy(),
+        kv=-model.actuator_biasprm[actuators, 2].copy(),
+        effort=model.actuator_forcerange[actuators, 1].copy(),
+        gripper_actuators=ids(mujoco.mjtObj.mjOBJ_ACTUATOR, GRIPPER_ACTUATORS),
+        gripper_qpos=model.jnt_qposadr[grippers].astype(np.int64),
+        gripper_dof=model.jnt_dofadr[grippers].astype(np.int64),
+        gripper_range=model.jnt_range[grippers].copy(),
+        trunk_site=_id(model, mujoco.mjtObj.mjOBJ_SITE, prefix + TRUNK_SITE),
+        foot_sites=ids(mujoco.mjtObj.mjOBJ_SITE, FOOT_SITES),
+        knee_sites=ids(mujoco.mjtObj.mjOBJ_SITE, KNEE_SITES),
+        eef_sites=ids(mujoco.mjtObj.mjOBJ_SITE, EEF_SITES),
+        seat_sites=ids(mujoco.mjtObj.mjOBJ_SITE, SEAT_SITES),
+        robot_bodies=bodies,
+    )
+
+
+def _descends(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
+    while body > 0:
+        if body == ancestor:
+            return True
+        body = int(model.body_parentid[body])
+    return False
+
+
+class CommandError(UserError):
+    """A robot command of the wrong shape or with non-finite values."""
+
+
+@dataclass
+class RobotState:
+    """Robot observation in the unified frame (xyz + rpy poses) and tracking errors against its target.
+
+    ``body (6,)``, ``eef (12,)`` right then left, ``eef_to_body (12,)`` (schema definition), ``gripper (2,)``,
+    ``joint_pos``, ``joint_vel (18,)``; errors: ``body_error (2,)`` (metres, radians), ``eef_error (2, 2)``
+    (per arm: metres, radians; zero for folded arms), ``gripper_error (2,)`` radians.
+    """
+
+    mode: str
+    body: np.ndarray
+    eef: np.ndarray
+    eef_to_body: np.ndarray
+    gripper: np.ndarray
+    joint_pos: np.ndarray
+    joint_vel: np.ndarray
+    body_error: np.ndarray
+    eef_error: np.ndarray
+    gripper_error: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Posture:
+    """A settled configuration: robot ``qpos`` block values, world frame (trunk over the origin)."""
+
+    base: np.ndarray
+    joints: np.ndarray
+    grippers: np.ndarray
+
+
+_POSTURES: dict[tuple[str, ControllerConfig], _Posture] = {}
+
+
+def _site_targets(model: mujoco.MjModel, prefix: str, names: tuple[str, ...]) -> np.ndarray:
+    return np.array([_id(model, mujoco.mjtObj.mjOBJ_SITE, prefix + n) for n in names], dtype=np.int64)
+
+
+class LocoManRobot:
+    """The simulated LocoMan driven by the whole-body controller.
+
+    Works on any ``model``/``data`` that contain the robot (names may carry ``config.prefix``); the caller
+    owns them and steps physics only through ``step()``. Commands are 20-value unified-frame vectors
+    ``[body xyz rpy | right eef xyz rpy | left eef xyz rpy | grippers]``; the unified frame is the trunk's
+    nominal pose at ``reset``, gravity aligned (x forward, y left, z up). Each command goes through the
+    safety filter (rejected -> the previous command is kept) and is approached at bounded speed.
+
+    Modes: ``stance`` (four feet), ``unimanual-right``/``-left`` (three feet, torso moves in 6D, one gripper),
+    ``bimanual`` (a supported sitting posture: trunk pitched up by 1 rad on its rear corners and the hind
+    thighs, both grippers; the body command is ignored). Parts of the command a mode does not use are
+    ignored. ``transition(mode)`` runs a scripted, physically simulated transition in the next ``step()``s.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, config: RobotConfig | None = None) -> None:
+        self.model = model
+        self.data = data
+        self.config = config or RobotConfig()
+        self.layout = robot_layout(model, self.config.prefix)
+        self.controller = WholeBodyController(model, self.layout, self.config.controller)
+        self.safety = SafetyFilter(self.controller, self.config.safety)
+        self.last_report = SafetyReport()
+        self.mode = "stance"
+        self.unified_frame = np.eye(4)
+        self._scratch = mujoco.MjData(model)
+        self._tick = 0
+        self._control_dt = model.opt.timestep * self.config.controller.decimation
+        self._goal = np.zeros(20)
+        self._command = np.zeros(20)
+        self._targets: WbcTargets | None = None
+        self._keyframes: list[tuple[Keyframe, str]] = []
+        self._segment: tuple[WbcTargets, WbcTargets, float, float] | None = None
+
+    # ----------------------------------------------------------------------------------------- reset
+    def reset(self, mode: str = "stance", rng: np.random.Generator | None = None) -> None:
+        """Jump to ``mode``'s settled posture (randomised by ``rng`` within the reference ranges) and settle."""
+        mode_spec(mode)
+        lay, data = self.layout, self.data
+        posture = self._posture(mode)
+        data.qpos[lay.base_qpos : lay.base_qpos + 7] = posture.base
+        data.qpos[lay.joint_qpos] = posture.joints
+        data.qpos[lay.gripper_qpos] = posture.grippers
+        data.qvel[lay.dofs] = 0.0
+        data.qvel[lay.gripper_dof] = 0.0
+        mujoco.mj_forward(self.model, data)
+        self.mode = mode
+        self._keyframes, self._segment = [], None
+        nominal = self._nominal_targets(mode)
+        torso_yaw = geometry.matrix_to_rpy(nominal.torso_rot)[2]
+        self.unified_frame = geometry.make_pose(geometry.rot_z(torso_yaw), nominal.torso_pos)
+        targets = nominal.copy()
+        if rng is not None:
+            targets = self._randomised(mode, targets, rng)
+        self._targets = targets
+        self._command = self._targets_to_command(targets)
+        self._goal = self._command.copy()
+        self.last_report = SafetyReport()
+        for _ in range(round(self.config.settle_seconds / self.model.opt.timestep)):
+            self.step()
+
+    def _randomised(self, mode: str, targets: WbcTargets, rng: np.random.Generator) -> WbcTargets:
+        """Reference reset ranges: body pitch 0..0.05, yaw +-0.03 (unimanual); manipulator angles +-0.02."""
+        spec = mode_spec(mode)
+        if mode.startswith("unimanual"):
+            offset = geometry.rpy_to_matrix([0.0, rng.uniform(0.0, 0.05), rng.uniform(-0.03, 0.03)])
+            targets.torso_rot = targets.torso_rot @ offset
+        joints = np.array(spec.joints)
+        scratch = self._scratch
+        scratch.qpos[:] = self.data.qpos
+        for arm in np.flatnonzero(spec.arms):
+            ids = self.layout.arm_joints(arm)
+            scratch.qpos[self.layout.joint_qpos[ids]] = joints[ids] + rng.uniform(-0.02, 0.02, 3)
+        mujoco.mj_kinematics(self.model, scratch)
+        for arm in np.flatnonzero(spec.arms):
+            site = self.layout.eef_sites[arm]
+            rotation = targets.torso_rot @ self.data.site_xmat[self.layout.trunk_site].reshape(3, 3).T
+            anchor = self.data.site_xpos[self.layout.trunk_site]
+            targets.eef_pos[arm] = anchor + rotation @ (scratch.site_xpos[site] - anchor)
+            targets.eef_rot[arm] = rotation @ scratch.site_xmat[site].reshape(3, 3)
+        return targets
+
+    # ------------------------------------------------------------------------------------- postures
+    def _posture(self, mode: str) -> _Posture:
+        key = (mode, self.config.controller)
+        if key not in _POSTURES:
+            _POSTURES[key] = _settle_posture(mode, self.config.controller)
+        return _POSTURES[key]
+
+    def _nominal_targets(self, mode: str) -> WbcTargets:
+        """World targets of ``mode``'s settled posture, by forward kinematics in this model."""
+        spec, lay, scratch = mode_spec(mode), self.layout, self._scratch
+        posture = self._posture(mode)
+        scratch.qpos[:] = self.data.qpos
+        scratch.qpos[lay.base_qpos : lay.base_qpos + 7] = posture.base
+        scratch.qpos[lay.joint_qpos] = posture.joints
+        mujoco.mj_kinematics(self.model, scratch)
+        return _fk_targets(self.model, scratch, lay, spec, self.config.prefix, posture.grippers)
+
+    # ------------------------------------------------------------------------------------- commands
+    def default_command(self) -> np.ndarray:
+        """The current mode's nominal command ``(20,)`` in the unified frame."""
+        return self._targets_to_command(self._nominal_targets(self.mode))
+
+    def set_target(self, command: np.ndarray) -> SafetyReport:
+        """Set the goal command ``(20,)``; rejected (previous goal kept) when a safety check fails."""
+        goal = np.asarray(command, dtype=np.float64)
+        if goal.shape != (20,):
+            raise CommandError(f"robot command must have shape (20,), got {goal.shape}")
+        if not np.all(np.isfinite(goal)):
+            raise CommandError("robot command contains NaN or infinite values")
+        goal = goal.copy()
+        lo = -np.array(TORSO_RPY_RANGE)
+        goal[3:6] = np.clip(goal[3:6], lo, -lo)
+        goal[18:20] = np.clip(goal[18:20], self.layout.gripper_range[:, 0], self.layout.gripper_range[:, 1])
+        if self._keyframes or self._segment is not None:
+            return SafetyReport()
+        report = self.safety.check(self._command_to_targets(goal), self.data.qpos)
+        self.last_report = report
+        if report.ok:
+            self._goal = goal
+        return report
+
+    def _command_to_targets(self, command: np.ndarray) -> WbcTargets:
+        """World targets of a unified-frame command in the current mode (unused parts from nominal)."""
+        assert self._targets is not None, "call reset() first"
+        spec = mode_spec(self.mode)
+        targets = self._targets.copy()
+        frame = self.unified_frame
+        if self.mode != "bimanual":
+            body = geometry.pose_compose(frame, geometry.xyzrpy_to_pose(command[0:6]))
+            targets.torso_pos, targets.torso_rot = body[:3, 3], body[:3, :3]
+        for arm in np.flatnonzero(spec.arms):
+            eef = geometry.pose_compose(frame, geometry.xyzrpy_to_pose(command[6 + 6 * arm : 12 + 6 * arm]))
+            targets.eef_pos[arm], targets.eef_rot[arm] = eef[:3, 3], eef[:3, :3]
+        targets.grippers = command[18:20].copy()
+        return targets
+
+    def _targets_to_command(self, targets: WbcTargets) -> np.ndarray:
+        inverse = geometry.pose_inverse(self.unified_frame)
+        command = np.empty(20)
+        command[0:6] = geometry.pose_to_xyzrpy(inverse @ geometry.make_pose(targets.torso_rot, targets.torso_pos))
+        for arm in range(2):
+            eef = inverse @ geometry.make_pose(targets.eef_rot[arm], targets.eef_pos[arm])
+            command[6 + 6 * arm : 12 + 6 * arm] = geometry.pose_to_xyzrpy(eef)
+        command[18:20] = targets.grippers
+        return command
+
+    # ------------------------------------------------------------------------------------ transitions
+    @property
+    def in_transition(self) -> bool:
+        return bool(self._keyframes) or self._segment is not None
+
+    def transition(self, mode: str) -> None:
+        """Start the scripted transition from the current mode to ``mode`` (runs inside ``step()``)."""
+        self._keyframes = [(k, mode) for k in transition_keyframes(self.mode, mode, self.config.transition_seconds)]
+
+    def _keyframe_targets(self, keyframe: Keyframe) -> WbcTargets:
+        assert self._targets is not None
+        lay, data = self.layout, self.data
+        torso = self._nominal_targets(keyframe.torso)
+        contacts = mode_spec(keyframe.contacts).contacts
+        contact_sites = _site_targets(self.model, self.config.prefix, contacts)
+        previous = {int(s): p for s, p in zip(self._targets.contact_sites, self._targets.contact_pos, strict=True)}
+        contact_pos = np.array([previous.get(int(s), data.site_xpos[s]) for s in contact_sites])
+        points_at = self._nominal_targets(keyframe.points_at)
+        point_sites = _site_targets(self.model, self.config.prefix, keyframe.points)
+        scratch = self._scratch
+        scratch.qpos[:] = data.qpos
+        scratch.qpos[lay.base_qpos : lay.base_qpos + 7] = self._posture(keyframe.points_at).base
+        scratch.qpos[lay.joint_qpos] = self._posture(keyframe.points_at).joints
+        mujoco.mj_kinematics(self.model, scratch)
+        point_pos = scratch.site_xpos[point_sites].copy().reshape(-1, 3)
+        posture = self._posture(keyframe.arm_posture).joints
+        arms = np.array(keyframe.arms)
+        return WbcTargets(
+            torso_pos=torso.torso_pos,
+            torso_rot=torso.torso_rot,
+            contact_sites=contact_sites,
+            contact_pos=contact_pos.reshape(-1, 3),
+            point_sites=point_sites,
+            point_pos=point_pos,
+            eef_pos=points_at.eef_pos,
+            eef_rot=points_at.eef_rot,
+            arm_active=arms,
+            arm_posture=np.stack([posture[lay.arm_joints(0)], posture[lay.arm_joints(1)]]),
+            grippers=self._targets.grippers.copy(),
+        )
+
+    def _start_targets(self, goal: WbcTargets) -> WbcTargets:
+        """The current state in ``goal``'s structure: where an interpolated segment starts."""
+        assert self._targets is not None
+        lay, data = self.layout, self.data
+        start = goal.copy()
+        start.torso_pos = self._targets.torso_pos.copy()
+        start.torso_rot = self._targets.torso_rot.copy()
+        start.point_pos = data.site_xpos[goal.point_sites].copy().reshape(-1, 3)
+        start.eef_pos = data.site_xpos[lay.eef_sites].copy()
+        start.eef_rot = data.site_xmat[lay.eef_sites].reshape(2, 3, 3).copy()
+        joints = data.qpos[lay.joint_qpos]
+        start.arm_posture = np.stack([joints[lay.arm_joints(0)], joints[lay.arm_joints(1)]])
+        return start
+
+    def _advance_transition(self) -> None:
+        if self._segment is None:
+            keyframe, mode = self._keyframes.pop(0)
+            goal = self._keyframe_targets(keyframe)
+            self._segment = (self._start_targets(goal), goal, 0.0, keyframe.duration)
+            if not self._keyframes:
+                self._finish_mode = mode
+        start, goal, elapsed, duration = self._segment
+        elapsed += self._control_dt
+        s = 1.0 if duration <= 0.0 else min(1.0, elapsed / duration)
+        self._targets = _interpolate(start, goal, s * s * (3.0 - 2.0 * s))
+        self._segment = (start, goal, elapsed, duration)
+        if s >= 1.0:
+            self._segment = None
+            if not self._keyframes:
+                self.mode = self._finish_mode
+                self._targets = self._nominal_like(self._targets)
+                self._command = self._targets_to_command(self._targets)
+                self._goal = self._command.copy()
+
+    def _nominal_like(self, targets: WbcTargets) -> WbcTargets:
+        """``targets`` with the structure of the current mode's nominal targets (contacts held in place)."""
+        nominal = self._nominal_targets(self.mode)
+        nominal.contact_pos = targets.contact_pos
+        nominal.torso_pos, nominal.torso_rot = targets.torso_pos, targets.torso_rot
+        nominal.grippers = targets.grippers
+        return nominal
+
+    # ------------------------------------------------------------------------------------------ step
+    def step(self) -> None:
+        """One 400 Hz physics step; every ``decimation`` steps the controller recomputes its command."""
+        assert self._targets is not None, "call reset() first"
+        mujoco.mj_step1(self.model, self.data)
+        if self._tick % self.config.controller.decimation == 0:
+            if self.in_transition:
+                self._advance_transition()
+            else:
+                self._command = step_command(self._command, self._goal, self._control_dt, self.config.smoothing)
+                self._targets = self._command_to_targets(self._command)
+            self.controller.apply(self.data, self.controller.compute(self.data, self._targets))
+        mujoco.mj_step2(self.model, self.data)
+        self._tick += 1
+
+    # ----------------------------------------------------------------------------------------- state
+    def state(self) -> RobotState:
+        """Observation of the robot in the unified frame with tracking errors against the current target."""
+        assert self._targets is not None, "call reset() first"
+        lay, data, targets = self.layout, self.data, self._targets
+        inverse = geometry.pose_inverse(self.unified_frame)
+        torso_rot = data.xmat[lay.trunk_body].reshape(3, 3)
+        torso_pos = data.xpos[lay.trunk_body]
+        body = geometry.pose_to_xyzrpy(inverse @ geometry.make_pose(torso_rot, torso_pos))
+        eef = np.empty(12)
+        eef_to_body = np.empty(12)
+        eef_error = np.zeros((2, 2))
+        unified_torso = inverse[:3, :3] @ torso_rot
+        for arm in range(2):
+            site = lay.eef_sites[arm]
+            rot = data.site_xmat[site].reshape(3, 3)
+            pose = inverse @ geometry.make_pose(rot, data.site_xpos[site])
+            eef[6 * arm : 6 * arm + 6] = geometry.pose_to_xyzrpy(pose)
+            eef_to_body[6 * arm : 6 * arm + 3] = pose[:3, 3] - body[:3]
+            eef_to_body[6 * arm + 3 : 6 * arm + 6] = geometry.matrix_to_rpy(unified_torso.T @ pose[:3, :3])
+            if targets.arm_active[arm]:
+                eef_error[arm] = (
+                    np.linalg.norm(targets.eef_pos[arm] - data.site_xpos[site]),
+                    geometry.rotation_angle(targets.eef_rot[arm], rot),
+                )
+        gripper = data.qpos[lay.gripper_qpos].copy()
+        return RobotState(
+            mode=self.mode,
+            body=body,
+            eef=eef,
+            eef_to_body=eef_to_body,
+            gripper=gripper,
+            joint_pos=data.qpos[lay.joint_qpos].copy(),
+            joint_vel=data.qvel[lay.joint_dof].copy(),
+            body_error=np.array(
+                [
+                    np.linalg.norm(targets.torso_pos - torso_pos),
+                    geometry.rotation_angle(targets.torso_rot, torso_rot),
+                ]
+            ),
+            eef_error=eef_error,
+            gripper_error=np.abs(targets.grippers - gripper),
+        )
+
+
+def _interpolate(start: WbcTargets, goal: WbcTargets, s: float) -> WbcTargets:
+    """Positions linearly, rotations by slerp, ``s`` in [0, 1]; structure and contacts from ``goal``."""
+    out = goal.copy()
+
+    def rot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return geometry.quat_to_matrix(geometry.slerp(geometry.matrix_to_quat(a), geometry.matrix_to_quat(b), s))
+
+    out.torso_pos = (1 - s) * start.torso_pos + s * goal.torso_pos
+    out.torso_rot = rot(start.torso_rot, goal.torso_rot)
+    out.point_pos = (1 - s) * start.point_pos + s * goal.point_pos
+    out.eef_pos = (1 - s) * start.eef_pos + s * goal.eef_pos
+    out.eef_rot = rot(start.eef_rot, goal.eef_rot)
+    out.arm_posture = (1 - s) * start.arm_posture + s * goal.arm_posture
+    return out
+
+
+def _fk_targets(
+    model: mujoco.MjModel, data: mujoco.MjData, layout: RobotLayout, spec: ModeSpec, prefix: str, grippers: np.ndarray
+) -> WbcTargets:
+    """Targets equal to the current kinematics of ``data`` with ``spec``'s structure."""
+    contact_sites = _site_targets(model, prefix, spec.contacts)
+    point_sites = _site_targets(model, prefix, spec.points)
+    joints = data.qpos[layout.joint_qpos]
+    return WbcTargets(
+        torso_pos=data.site_xpos[layout.trunk_site].copy(),
+        torso_rot=data.site_xmat[layout.trunk_site].reshape(3, 3).copy(),
+        contact_sites=contact_sites,
+        contact_pos=data.site_xpos[contact_sites].copy().reshape(-1, 3),
+        point_sites=point_sites,
+        point_pos=data.site_xpos[point_sites].copy().reshape(-1, 3),
+        eef_pos=data.site_xpos[layout.eef_sites].copy(),
+        eef_rot=data.site_xmat[layout.eef_sites].reshape(2, 3, 3).copy(),
+        arm_active=np.array(spec.arms),
+        arm_posture=np.stack([joints[layout.arm_joints(0)], joints[layout.arm_joints(1)]]),
+        grippers=np.array(grippers, dtype=np.float64),
+    )
+
+
+def _settle_posture(mode: str, controller: ControllerConfig, settle_seconds: float = 1.5) -> _Posture:
+    """Solve ``mode``'s posture kinematically on the robot-only scene, then settle it physically."""
+    model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
+    data = mujoco.MjData(model)
+    layout = robot_layout(model)
+    wbc = WholeBodyController(model, layout, controller)
+    spec = mode_spec(mode)
+    grippers = np.full(2, GRIPPER_CLOSED)
+    rpy = np.array(spec.torso_rpy)
+    data.qpos[layout.base_qpos : layout.base_qpos + 3] = (0.0, 0.0, spec.torso_height)
+    data.qpos[layout.base_qpos + 3 : layout.base_qpos + 7] = geometry.rpy_to_quat(rpy)
+    data.qpos[layout.joint_qpos] = spec.joints
+    data.qpos[layout.gripper_qpos] = grippers
+    mujoco.mj_kinematics(model, data)
+    contact_sites = _site_targets(model, "", spec.contacts)
+    ground = np.array([_ground_height(model, s) for s in contact_sites])
+    if mode == "bimanual":
+        lowest = float((data.site_xpos[contact_sites, 2] - ground).min())
+        data.qpos[layout.base_qpos + 2] -= lowest
+        mujoco.mj_kinematics(model, data)
+    stance = _fk_targets(model, data, layout, mode_spec("stance"), "", grippers) if mode != "bimanual" else None
+    targets = _fk_targets(model, data, layout, spec, "", grippers)
+    if stance is not None:
+        by_site = dict(zip(stance.contact_sites.tolist(), stance.contact_pos, strict=True))
+        targets.contact_pos = np.array([by_site[int(s)] for s in contact_sites])
+    targets.contact_pos[:, 2] = ground
+    targets.arm_active = np.zeros(2, dtype=bool)
+    for _ in range(8 if spec.balance else 1):
+        wbc.solve_configuration(data, targets, 40, 1e-9)
+        if spec.balance:
+            com = robot_com(model, data, layout)
+            targets.torso_pos[:2] += targets.contact_pos[:, :2].mean(axis=0) - com[:2]
+    final = _fk_targets(model, data, layout, spec, "", grippers)
+    final.contact_pos = targets.contact_pos
+    mujoco.mj_forward(model, data)
+    for i in range(round(settle_seconds / model.opt.timestep)):
+        mujoco.mj_step1(model, data)
+        if i % controller.decimation == 0:
+            wbc.apply(data, wbc.compute(data, final))
+        mujoco.mj_step2(model, data)
+    return _Posture(
+        base=data.qpos[layout.base_qpos : layout.base_qpos + 7].copy(),
+        joints=data.qpos[layout.joint_qpos].copy(),
+        grippers=data.qpos[layout.gripper_qpos].copy(),
+    )
+
+
+def _ground_height(model: mujoco.MjModel, site: int) -> float:
+    """Height of a contact site's centre when touching flat ground at z = 0 (foot radius, knee capsule)."""
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, site) or ""
+    if name.endswith("_foot"):
+        return 0.02
+    if name.endswith("_knee"):
+        return 0.012
+    return 0.0
