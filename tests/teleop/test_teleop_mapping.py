@@ -61,8 +61,8 @@ def test_translation_scales_torso_half_and_eef_one() -> None:
     mapper, frame = reset_mapper()
     now = operator_frame(head=moved(frame.head, (0.1, 0.0, -0.04)), right=moved(frame.right_wrist, (0.0, 0.08, 0.02)))
     command = mapper(now)
-    assert np.allclose(command[0:3], [*P0[0:3], 0.05, 0.0, -0.02])
-    assert np.allclose(command[6:9], [*P0[6:9], 0.0, 0.08, 0.02])
+    assert np.allclose(command[0:3] - P0[0:3], [0.05, 0.0, -0.02])
+    assert np.allclose(command[6:9] - P0[6:9], [0.0, 0.08, 0.02])
 
 
 def test_relative_rotation_is_applied_in_the_reset_eef_frame() -> None:

@@ -45,9 +45,8 @@ class Watchdog:
     def _reason(self, now: float) -> str | None:
         if self._last_arrival is None or self._last_frame is None:
             return "no XR frame yet"
-        silence = now - self._last_arrival
-        if silence > self.timeout_s:
-            return f"no XR frame for {silence:.3f} s"
+        if now - self._last_arrival > self.timeout_s:
+            return f"no XR frame for more than {self.timeout_s:g} s"
         lost = [hand for hand in self.hands if not self._last_frame.tracked(hand)]
         if lost:
             return f"tracking lost ({', '.join(lost)} hand)"

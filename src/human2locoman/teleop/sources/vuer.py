@@ -115,9 +115,9 @@ class VuerParser:
                 tracked[hand] = False
                 continue
             wrist_yup, points_yup = raw
-            wrists[hand], landmarks[hand], tracked[hand] = self._hands.update(
-                hand, yup_pose_to_zup(wrist_yup), yup_points_to_zup(points_yup)
-            )
+            with np.errstate(invalid="ignore"):
+                wrist, points = yup_pose_to_zup(wrist_yup), yup_points_to_zup(points_yup)
+            wrists[hand], landmarks[hand], tracked[hand] = self._hands.update(hand, wrist, points)
         return XRFrame(
             time=stamp,
             head=head,
