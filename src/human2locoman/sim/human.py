@@ -93,7 +93,7 @@ class HumanDemonstrator:
         }
         self._tips = np.array([[model.site(f"{hand}_{f}_tip").id for f in ("thumb", "index")] for hand in HANDS])
         self._landmarks = np.array([[model.site(f"{hand}_lm{k}").id for k in range(NUM_LANDMARKS)] for hand in HANDS])
-        self._closure, self._closure_distance = self._closure_table()
+        self._closure, self._closure_distance, self._pinch_midpoint = self._closure_table()
         self.frame = UnifiedFrame(origin=np.eye(4))
         self._world_to_unified = np.eye(4)
         self._reset_head = np.array([0.0, 0.0, 0.0, 0.0, self.config.head_pitch, 0.0])
@@ -186,6 +186,14 @@ class HumanDemonstrator:
         distance = pinch.tip_closed_m + np.clip(fraction, 0.0, 1.0) * (pinch.tip_open_m - pinch.tip_closed_m)
         return float(np.interp(distance, self._closure_distance, self._closure))
 
+    def pinch_point(self, hand: str, width: float) -> np.ndarray:
+        """``(3,)`` where, in the wrist frame of ``hand``, the fingertips meet an object ``width`` m wide: put
+        this point on the object to grasp it."""
+        i = HANDS.index(hand)
+        return np.array(
+            [np.interp(width, self._closure_distance, self._pinch_midpoint[:, i, axis]) for axis in range(3)]
+        )
+
     def head_world(self) -> np.ndarray:
         """``(4, 4)`` head pose in the world."""
         return self._body_world(self.model.body("head").id)
@@ -193,20 +201,27 @@ class HumanDemonstrator:
     def _body_world(self, body_id: int) -> np.ndarray:
         return geometry.make_pose(self.data.xmat[body_id].reshape(3, 3), self.data.xpos[body_id])
 
-    def _closure_table(self) -> tuple[np.ndarray, np.ndarray]:
-        """Free-hand thumb-index distance over closure, sorted by distance for interpolation."""
+    def _closure_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Over closure, sorted by free-hand thumb-index distance: closure ``(n,)``, distance ``(n,)`` and the
+        tips' midpoint in each wrist frame ``(n, 2, 3)``."""
         scratch = mujoco.MjData(self.model)
         closure = np.linspace(0.0, 1.0, CLOSURE_SAMPLES)
         distance = np.empty_like(closure)
+        midpoint = np.empty((CLOSURE_SAMPLES, len(HANDS), 3))
         for k, c in enumerate(closure):
             for (_, joint), adr in self._finger_qpos.items():
                 open_angle, closed_angle = FINGER_CLOSURE[joint]
                 scratch.qpos[adr] = open_angle + c * (closed_angle - open_angle)
             mujoco.mj_kinematics(self.model, scratch)
-            tips = scratch.site_xpos[self._tips[0]]
-            distance[k] = np.linalg.norm(tips[0] - tips[1])
+            tips = scratch.site_xpos[self._tips]
+            distance[k] = np.linalg.norm(tips[0, 0] - tips[0, 1])
+            for i, body in enumerate(self._hand_body):
+                to_wrist = geometry.pose_inverse(
+                    geometry.make_pose(scratch.xmat[body].reshape(3, 3), scratch.xpos[body])
+                )
+                midpoint[k, i] = geometry.transform_points(to_wrist, tips[i].mean(axis=0, keepdims=True))[0]
         order = np.argsort(distance)
-        return closure[order], distance[order]
+        return closure[order], distance[order], midpoint[order]
 
 
 def _mocap_id(model: mujoco.MjModel, body: str) -> int:
