@@ -24,8 +24,8 @@ STANCE_LEG = (0.0, 0.9, -1.8)
 LIFTED_FRONT_LEG = (0.0, -0.3, -1.1)
 STANCE_HEIGHT = 0.2848
 BIMANUAL_PITCH = -1.0
-SITTING_HIND_LEG = (0.0, -0.48, -1.6)
-SITTING_FRONT_LEG = (0.0, 0.3, -1.5)
+SITTING_HIND_LEG = (0.0, -0.48, -2.7)
+SITTING_FRONT_LEG = (0.0, 0.8, -1.1)
 TORSO_RPY_RANGE = (0.40, 0.25, 0.40)
 
 
@@ -33,7 +33,8 @@ TORSO_RPY_RANGE = (0.40, 0.25, 0.40)
 class ModeSpec:
     """Which points touch the ground, which points are placed and which manipulators track poses.
 
-    ``contacts`` / ``points`` are site names (feet, knees, trunk corners); ``arms`` flags (right, left);
+    ``contacts`` / ``points`` are site names (feet, knees), ``supports`` trunk sites carrying load;
+    ``arms`` flags (right, left);
     ``joints (18,)`` the initial guess of the posture; ``torso_rpy`` the nominal trunk orientation;
     ``balance`` whether the trunk's horizontal position is solved to put the centre of mass over the
     support polygon's centroid.
@@ -41,6 +42,7 @@ class ModeSpec:
 
     name: str
     contacts: tuple[str, ...]
+    supports: tuple[str, ...]
     points: tuple[str, ...]
     arms: tuple[bool, bool]
     joints: tuple[float, ...]
@@ -66,25 +68,25 @@ def mode_spec(mode: str) -> ModeSpec:
     s, folded = STANCE_LEG, FOLDED_ARM
     if mode == "stance":
         return ModeSpec(
-            mode, ("FR_foot", "FL_foot", "RR_foot", "RL_foot"), (), (False, False),
+            mode, ("FR_foot", "FL_foot", "RR_foot", "RL_foot"), (), (), (False, False),
             _joints((s, s, s, s), (folded, _mirror_arm(folded))), (0.0, 0.0, 0.0), STANCE_HEIGHT, False,
         )  # fmt: skip
     if mode == "unimanual-right":
         return ModeSpec(
-            mode, ("FL_foot", "RR_foot", "RL_foot"), (), (True, False),
+            mode, ("FL_foot", "RR_foot", "RL_foot"), (), (), (True, False),
             _joints((LIFTED_FRONT_LEG, s, s, s), (MANIPULATION_ARM, _mirror_arm(folded))),
             (0.0, 0.0, 0.0), STANCE_HEIGHT, True,
         )  # fmt: skip
     if mode == "unimanual-left":
         return ModeSpec(
-            mode, ("FR_foot", "RR_foot", "RL_foot"), (), (False, True),
+            mode, ("FR_foot", "RR_foot", "RL_foot"), (), (), (False, True),
             _joints((s, _mirror_leg(LIFTED_FRONT_LEG), s, s), (folded, _mirror_arm(MANIPULATION_ARM))),
             (0.0, 0.0, 0.0), STANCE_HEIGHT, True,
         )  # fmt: skip
     if mode == "bimanual":
         front, hind = SITTING_FRONT_LEG, SITTING_HIND_LEG
         return ModeSpec(
-            mode, ("seat_right", "seat_left", "RR_knee", "RL_knee"), ("RR_foot", "RL_foot"), (True, True),
+            mode, ("RR_knee", "RL_knee"), ("seat_right", "seat_left"), ("RR_foot", "RL_foot"), (True, True),
             _joints((front, _mirror_leg(front), hind, _mirror_leg(hind)),
                     (MANIPULATION_ARM, _mirror_arm(MANIPULATION_ARM))),
             (0.0, BIMANUAL_PITCH, 0.0), 0.0, False,

@@ -41,7 +41,9 @@ class WbcTargets:
 
     ``torso_pos (3,)``, ``torso_rot (3, 3)``; ``contact_sites (k,)`` with ``contact_pos (k, 3)``: points held
     on the ground, first priority and the QP's contacts (feet; knees and trunk corners when sitting);
-    ``point_sites (m,)`` with ``point_pos (m, 3)``: free points to place (swing feet); ``eef_pos (2, 3)``,
+    ``support_sites (j,)``: further load-carrying QP contacts on the trunk, held by the torso task (the
+    trunk's rear corners when sitting); ``point_sites (m,)`` with ``point_pos (m, 3)``: free points to place
+    (swing feet); ``eef_pos (2, 3)``,
     ``eef_rot (2, 3, 3)`` (right, left) tracked where ``arm_active (2,)``, otherwise the manipulator holds
     ``arm_posture (2, 3)``; ``grippers (2,)``.
     """
@@ -50,6 +52,7 @@ class WbcTargets:
     torso_rot: Array
     contact_sites: IntArray
     contact_pos: Array
+    support_sites: IntArray
     point_sites: IntArray
     point_pos: Array
     eef_pos: Array
@@ -155,7 +158,7 @@ class WholeBodyController:
         bias = data.qfrc_bias[lay.dofs]
         qdd = np.zeros(N_DOFS)
         qdd[:6] = self._base_acceleration(data, targets)
-        sites = targets.contact_sites
+        sites = np.concatenate([targets.contact_sites, targets.support_sites])
         jc = np.vstack([self._jac.position(data, s) for s in sites]) if len(sites) else np.zeros((0, N_DOFS))
         solution = self._qp.solve(mass[:6], bias[:6], jc[:, :6], qdd)
         qdd[:6] += solution.base_correction
@@ -187,7 +190,7 @@ class WholeBodyController:
         for _ in range(iterations):
             mujoco.mj_kinematics(self.model, data)
             mujoco.mj_comPos(self.model, data)
-            delta = self.kinematic_step(data, targets)
+            delta = np.clip(self.kinematic_step(data, targets), -self.config.max_joint_step, self.config.max_joint_step)
             norm = float(np.linalg.norm(delta))
             if norm < tolerance:
                 break

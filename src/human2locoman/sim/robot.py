@@ -324,6 +324,7 @@ class LocoManRobot:
             torso_rot=torso.torso_rot,
             contact_sites=contact_sites,
             contact_pos=contact_pos.reshape(-1, 3),
+            support_sites=_site_targets(self.model, self.config.prefix, mode_spec(keyframe.contacts).supports),
             point_sites=point_sites,
             point_pos=point_pos,
             eef_pos=points_at.eef_pos,
@@ -463,6 +464,7 @@ def _fk_targets(
         torso_rot=data.site_xmat[layout.trunk_site].reshape(3, 3).copy(),
         contact_sites=contact_sites,
         contact_pos=data.site_xpos[contact_sites].copy().reshape(-1, 3),
+        support_sites=_site_targets(model, prefix, spec.supports),
         point_sites=point_sites,
         point_pos=data.site_xpos[point_sites].copy().reshape(-1, 3),
         eef_pos=data.site_xpos[layout.eef_sites].copy(),
@@ -490,7 +492,8 @@ def _settle_posture(mode: str, controller: ControllerConfig, settle_seconds: flo
     contact_sites = _site_targets(model, "", spec.contacts)
     ground = np.array([_ground_height(model, s) for s in contact_sites])
     if mode == "bimanual":
-        lowest = float((data.site_xpos[contact_sites, 2] - ground).min())
+        supports = _site_targets(model, "", spec.supports)
+        lowest = float(data.site_xpos[supports, 2].min())
         data.qpos[layout.base_qpos + 2] -= lowest
         mujoco.mj_kinematics(model, data)
     stance = _fk_targets(model, data, layout, mode_spec("stance"), "", grippers) if mode != "bimanual" else None
