@@ -64,103 +64,30 @@ def test_round_trip_every_embodiment(tmp_path: Path, name: str, compress: bool) 
             assert f[schema.IMAGE_KEYS["main"]].shape == (9,)
 
 
-def _official_masks(mode: str, body: str) -> dict[str, np.ndarray]:
-    name = f"{body}_{mode.replace('-', '_')}"
-    return default_registry()[name].schema_masks()
-
-
-def smooth_frames(rng: np.random.Generator, length: int, height: int, width: int) -> np.ndarray:
-    """``(T, H, W, 3)`` uint8: a random colour per frame plus a horizontal ramp (JPEG-friendly)."""
-    ramp = np.linspace(0.0, 60.0, width)[None, None, :, None]
-    colour = rng.uniform(40, 180, size=(length, 1, 1, 3))
-    return np.broadcast_to(colour + ramp, (length, height, width, 3)).astype(np.uint8)
-
-
-def write_official(
-    path: Path,
-    *,
-    body: str,
-    mode: str,
-    compress: bool,
-    legacy_relative: bool,
-    embodiment_attr: bool = True,
-    wrist: str = "frames",
-    length: int = 5,
-) -> dict[str, np.ndarray]:
-    """A file as the reference tools write it: no ``mode``/``h2l_*``/``fps`` attributes. Returns its arrays."""
-    rng = np.random.default_rng(0)
-    arrays = {
-        "main": smooth_frames(rng, length, 16, 48),
-        "wrist": smooth_frames(rng, length, 16, 24),
-        "body": rng.normal(size=(length, 6)),
-        "eef": rng.normal(size=(length, 12)),
-        "eef_to_body": rng.normal(size=(length, 12)),
-        "gripper": rng.uniform(0.01, 1.8, size=(length, 2)),
-    }
-    with h5py.File(path, "w") as f:
-        if embodiment_attr:
-            f.attrs["embodiment"] = body
-        if compress:
-            f.attrs["compress"] = True
-        views = ["main"] + (["wrist"] if wrist == "frames" else [])
-        for view in views:
-            key = f"observations/images/{view}"
-            if compress:
-                ds = f.create_dataset(key, shape=(length,), dtype=h5py.vlen_dtype(np.uint8))
-                for t in range(length):
-                    ok, buf = cv2.imencode(".jpg", cv2.cvtColor(arrays[view][t], cv2.COLOR_RGB2BGR))
-                    assert ok
-                    ds[t] = buf.reshape(-1)
-            else:
-                f.create_dataset(key, data=arrays[view])
-        if wrist == "empty":
-            f.create_dataset("observations/images/wrist", shape=(0,), dtype=np.uint8)
-        relative = "relative" if legacy_relative else "eef_to_body"
-        for name, key in (("body", "body"), ("eef", "eef"), ("eef_to_body", relative), ("gripper", "gripper")):
-            f.create_dataset(f"observations/proprioceptions/{key}", data=arrays[name].astype(np.float32))
-        if body == "human":
-            for arm in ("right", "left"):
-                arrays[f"{arm}_hand_joints"] = rng.normal(size=(length, 75))
-                f.create_dataset(
-                    f"observations/proprioceptions/other/{arm}_hand_joints", data=arrays[f"{arm}_hand_joints"]
-                )
-            for name in ("body", "eef", "gripper"):
-                f.create_dataset(f"actions/{name}", data=arrays[name])
-        else:
-            arrays["joint_pos"] = rng.normal(size=(length, 18))
-            f.create_dataset("observations/proprioceptions/other/joint_pos", data=arrays["joint_pos"])
-            f.create_dataset("observations/proprioceptions/other/joint_vel", data=rng.normal(size=(length, 18)))
-            for name in ("body", "eef", "gripper"):
-                f.create_dataset(f"actions/{name}", data=np.roll(arrays[name], -1, axis=0))
-            f.create_dataset("actions/delta_eef", data=rng.normal(size=(length, 12)))
-        for name, mask in _official_masks(mode, body).items():
-            f.create_dataset(f"masks/{name}", data=mask)
-    return arrays
-
-
 @pytest.mark.parametrize(
-    ("body", "mode", "compress", "legacy", "embodiment_attr", "wrist"),
+    ("body", "mode", "jpeg", "legacy", "embodiment_attr", "wrist"),
     [
-        ("locoman", "unimanual-right", True, True, False, "frames"),
-        ("locoman", "unimanual-left", False, False, True, "frames"),
-        ("locoman", "bimanual", True, False, False, "empty"),
-        ("human", "bimanual", True, True, True, "empty"),
-        ("human", "unimanual-left", False, False, True, "missing"),
-        ("human", "unimanual-right", True, False, True, "empty"),
+        ("locoman", "unimanual-right", "vlen", True, False, "frames"),
+        ("locoman", "unimanual-left", None, False, True, "frames"),
+        ("locoman", "bimanual", "padded", False, False, "empty"),
+        ("human", "bimanual", "vlen", True, True, "empty"),
+        ("human", "unimanual-left", None, False, True, "missing"),
+        ("human", "unimanual-right", "padded", False, True, "empty"),
     ],
 )
 def test_reads_official_layout(
-    tmp_path: Path, body: str, mode: str, compress: bool, legacy: bool, embodiment_attr: bool, wrist: str
+    tmp_path: Path,
+    official_episode,
+    body: str,
+    mode: str,
+    jpeg: str | None,
+    legacy: bool,
+    embodiment_attr: bool,
+    wrist: str,
 ) -> None:
     path = tmp_path / "episode_7.hdf5"
-    arrays = write_official(
-        path,
-        body=body,
-        mode=mode,
-        compress=compress,
-        legacy_relative=legacy,
-        embodiment_attr=embodiment_attr,
-        wrist=wrist,
+    arrays = official_episode(
+        path, body=body, mode=mode, jpeg=jpeg, legacy_relative=legacy, embodiment_attr=embodiment_attr, wrist=wrist
     )
     episode = read_episode(path)
     assert episode.embodiment == default_registry().find(body, mode).name
@@ -172,17 +99,20 @@ def test_reads_official_layout(
         assert episode.proprio[name].dtype == np.float64
     assert sorted(episode.images) == (["main", "wrist"] if wrist == "frames" else ["main"])
     for view, frames in episode.images.items():
+        assert frames.shape == arrays[view].shape
         error = np.abs(frames.astype(float) - arrays[view]).mean()
-        assert error < JPEG_TOLERANCE if compress else error == 0.0
-    if body == "human":
-        np.testing.assert_array_equal(episode.other["right_hand_joints"], arrays["right_hand_joints"])
-        np.testing.assert_array_equal(episode.other["left_hand_joints"], arrays["left_hand_joints"])
-    else:
-        np.testing.assert_array_equal(episode.other["joint_pos"], arrays["joint_pos"])
-        assert episode.actions["delta_eef"].shape == (5, 12)
+        assert error < JPEG_TOLERANCE if jpeg else error == 0.0
+    for name in ("right_hand_joints", "left_hand_joints") if body == "human" else ("joint_pos", "joint_vel"):
+        np.testing.assert_array_equal(episode.other[name], arrays[name])
+    assert {"delta_body", "delta_eef", "delta_gripper"} <= set(episode.actions)
+    assert episode.masks["proprio_other"].shape == (2,)
     with EpisodeFile(path) as ef:
-        assert ef.compressed == compress
+        assert ef.compressed == bool(jpeg)
         assert ef.length == 5
+        jpeg_bytes = ef.encoded_image("main", 3)
+        assert (jpeg_bytes is None) == (jpeg is None)
+        if jpeg_bytes is not None:
+            assert jpeg_bytes[:2] == b"\xff\xd8" and jpeg_bytes[-2:] == b"\xff\xd9"
 
 
 def test_episode_file_is_lazy_and_picklable(tmp_path: Path) -> None:

@@ -60,6 +60,32 @@ def test_official_layout_passes(tmp_path: Path) -> None:
     assert check_episode(corrupt(clean_file(tmp_path), to_official)) == []
 
 
+@pytest.mark.parametrize(
+    ("body", "mode", "jpeg", "wrist"),
+    [
+        ("locoman", "unimanual-left", "padded", "frames"),
+        ("locoman", "bimanual", None, "empty"),
+        ("human", "unimanual-right", "vlen", "empty"),
+        ("human", "bimanual", None, "missing"),
+    ],
+)
+def test_reference_tool_files_pass(
+    tmp_path: Path, official_episode, body: str, mode: str, jpeg: str | None, wrist: str
+) -> None:
+    path = tmp_path / "episode_1.hdf5"
+    official_episode(path, body=body, mode=mode, jpeg=jpeg, wrist=wrist, legacy_relative=True, embodiment_attr=False)
+    if body == "human":
+        with h5py.File(path, "r+") as f:
+            f.attrs["embodiment"] = "human"
+    assert check_episode(path) == []
+
+
+def test_unimanual_robot_file_without_wrist_camera(tmp_path: Path, official_episode) -> None:
+    path = tmp_path / "episode_1.hdf5"
+    official_episode(path, body="locoman", mode="unimanual-right", wrist="empty")
+    assert [p.key for p in check_episode(path)] == ["observations/images/wrist", "masks/img_wrist"]
+
+
 def test_missing_key(tmp_path: Path) -> None:
     problem = only_problem(corrupt(clean_file(tmp_path), lambda f: f.__delitem__("actions/eef")))
     assert (problem.key, problem.message) == ("actions/eef", "missing")

@@ -147,12 +147,15 @@ class EpisodeFile:
             if body_key not in f:
                 raise DataError(self.path, "missing key", body_key)
             self.length: int = int(f[body_key].shape[0])
-            self._encoded = {view: _is_encoded(ds) for view, ds in _image_datasets(f).items() if ds.shape[0] > 0}
+            compress = bool(attrs.get(schema.ATTR_COMPRESS, False))
+            self._encoded = {
+                view: is_jpeg_dataset(ds, compress) for view, ds in _image_datasets(f).items() if ds.shape[0] > 0
+            }
             masks = _read_group(f, schema.MASK_GROUP, bool)
         finally:
             self.close()
         self.image_views: tuple[str, ...] = tuple(self._encoded)
-        self.compressed: bool = bool(attrs.get(schema.ATTR_COMPRESS, False)) or any(self._encoded.values())
+        self.compressed: bool = compress or any(self._encoded.values())
         self._embodiment: Embodiment = resolve_embodiment(self.path, attrs, masks, registry)
         self.embodiment: str = self._embodiment.name
         self.fps: float = float(attrs.get(schema.ATTR_FPS, schema.DEFAULT_FPS))
@@ -196,7 +199,8 @@ class EpisodeFile:
         """The raw JPEG bytes of frame ``t`` when the view is compressed, else None."""
         if not self._encoded[self._check_view(view)]:
             return None
-        return bytes(np.asarray(self._file()[f"{schema.IMAGE_GROUP}/{view}"][t], dtype=np.uint8))
+        data = bytes(np.asarray(self._file()[f"{schema.IMAGE_GROUP}/{view}"][t], dtype=np.uint8))
+        return data.rstrip(b"\0")  # zero padding of fixed-width rows; a JPEG ends with FF D9
 
     def image(self, view: str, t: int) -> np.ndarray:
         """Frame ``t`` of ``view`` as ``(H, W, 3)`` uint8 RGB."""
@@ -384,8 +388,15 @@ def _image_datasets(f: h5py.File) -> dict[str, h5py.Dataset]:
     return {name: ds for name, ds in group.items() if isinstance(ds, h5py.Dataset)}
 
 
-def _is_encoded(dataset: h5py.Dataset) -> bool:
-    return h5py.check_vlen_dtype(dataset.dtype) is not None
+def is_jpeg_dataset(dataset: h5py.Dataset, compress: bool) -> bool:
+    """True when ``dataset`` holds one JPEG per frame.
+
+    Our files (and the schema) use variable-length uint8, shape ``(T,)``; ACT-style tools pad the bytes to
+    a fixed width, shape ``(T, N)`` uint8, which only the root ``compress`` attribute tells from raw data.
+    """
+    if h5py.check_vlen_dtype(dataset.dtype) is not None:
+        return True
+    return compress and dataset.ndim == 2 and dataset.dtype == np.uint8
 
 
 def _read_group(f: h5py.File, group_key: str, dtype: Any) -> Arrays:

@@ -89,6 +89,10 @@ MASK_DIMS: Final = {
     "act_gripper": 2,
 }
 
+OPTIONAL_MASK_KEYS: Final = {"proprio_other": f"{MASK_GROUP}/proprio_other"}
+OPTIONAL_MASK_DIMS: Final = {"proprio_other": 2}
+"""The reference recorders also write ``proprio_other`` (right, left hand joints or joint states used)."""
+
 IMAGE_DTYPE: Final = "uint8"
 MASK_DTYPE: Final = "bool"
 VECTOR_DTYPE: Final = "float64"

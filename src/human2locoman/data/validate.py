@@ -18,7 +18,14 @@ import h5py
 import numpy as np
 
 from human2locoman.data import schema
-from human2locoman.data.episode import EpisodeFile, attr_text, decode_jpeg, infer_mode, list_episodes
+from human2locoman.data.episode import (
+    EpisodeFile,
+    attr_text,
+    decode_jpeg,
+    infer_mode,
+    is_jpeg_dataset,
+    list_episodes,
+)
 from human2locoman.embodiments import Embodiment, Registry, default_registry
 from human2locoman.errors import ConfigError, DataError
 
@@ -163,22 +170,26 @@ class _Checker:
 
     def check_masks(self) -> dict[str, np.ndarray]:
         masks: dict[str, np.ndarray] = {}
-        for name, key in schema.MASK_KEYS.items():
-            dataset = self.dataset(key)
-            if dataset is None:
-                if key not in self.f:
-                    self.add(key, "missing")
-                continue
-            good = True
-            if dataset.dtype != np.bool_:
-                self.add(key, f"dtype {dataset.dtype}, expected bool")
-                good = False
-            if dataset.shape != (schema.MASK_DIMS[name],):
-                self.add(key, f"shape {dataset.shape}, expected ({schema.MASK_DIMS[name]},)")
-                good = False
-            values = self.read(dataset)
-            if good and values is not None:
-                masks[name] = values.astype(bool)
+        for keys, dims, required in (
+            (schema.MASK_KEYS, schema.MASK_DIMS, True),
+            (schema.OPTIONAL_MASK_KEYS, schema.OPTIONAL_MASK_DIMS, False),
+        ):
+            for name, key in keys.items():
+                dataset = self.dataset(key)
+                if dataset is None:
+                    if required and key not in self.f:
+                        self.add(key, "missing")
+                    continue
+                good = True
+                if dataset.dtype != np.bool_:
+                    self.add(key, f"dtype {dataset.dtype}, expected bool")
+                    good = False
+                if dataset.shape != (dims[name],):
+                    self.add(key, f"shape {dataset.shape}, expected ({dims[name]},)")
+                    good = False
+                values = self.read(dataset)
+                if good and values is not None:
+                    masks[name] = values.astype(bool)
         return masks
 
     def resolve(self, attrs: Mapping[str, Any], masks: Mapping[str, np.ndarray]) -> Embodiment | None:
@@ -214,9 +225,11 @@ class _Checker:
                 if required and key not in self.f:
                     self.add(key, "missing")
                 continue
-            if dataset.shape == (0,) and not required:
+            if dataset.shape == (0,):
+                if required and embodiment is not None:
+                    self.add(key, f"empty, but {embodiment.name} records this camera")
                 continue
-            encoded = h5py.check_vlen_dtype(dataset.dtype) is not None
+            encoded = is_jpeg_dataset(dataset, compress)
             if encoded and not compress:
                 self.add(f"@{schema.ATTR_COMPRESS}", f"{key} holds JPEG frames but the root attribute is not set")
             if compress and not encoded:
@@ -238,9 +251,10 @@ class _Checker:
                     return
 
     def check_jpeg(self, key: str, dataset: h5py.Dataset) -> None:
-        if h5py.check_vlen_dtype(dataset.dtype) != np.uint8:
-            self.add(key, f"JPEG frames must be variable-length uint8, got {h5py.check_vlen_dtype(dataset.dtype)}")
-        if dataset.ndim != 1:
+        element = h5py.check_vlen_dtype(dataset.dtype)
+        if element is not None and element != np.uint8:
+            self.add(key, f"JPEG frames must be variable-length uint8, got {element}")
+        if dataset.ndim != (1 if element is not None else 2):
             self.add(key, f"shape {dataset.shape}, expected (T,) of JPEG bytes")
             return
         self.check_length(key, int(dataset.shape[0]))
