@@ -43,6 +43,8 @@ def test_streams_shapes_masks_and_other(name: str) -> None:
     assert episode.images["main"].shape == (15, 16, 32, 3)
     if "wrist" in episode.images:
         assert episode.images["wrist"].shape == (15, 16, 16, 3)
+    gripper = episode.proprio["gripper"]
+    assert gripper.min() >= GRIPPER_RANGE[0] and gripper.max() <= GRIPPER_RANGE[1]
     for key, mask in embodiment.schema_masks().items():
         np.testing.assert_array_equal(episode.masks[key], mask)
     if embodiment.body == "human":
@@ -54,14 +56,11 @@ def test_streams_shapes_masks_and_other(name: str) -> None:
             np.testing.assert_array_equal(episode.actions[key], episode.proprio[key])
         wrist = episode.proprio["eef"][:, :3]
         np.testing.assert_allclose(episode.other["right_hand_joints"][:, :3], wrist)
-        assert episode.proprio["gripper"].min() >= 0.0 and episode.proprio["gripper"].max() <= 1.0
     else:
         assert {k: v.shape for k, v in episode.other.items()} == {"joint_pos": (15, 18), "joint_vel": (15, 18)}
         for key in ("body", "eef", "gripper", "eef_to_body"):
             np.testing.assert_array_equal(episode.actions[key][:-1], episode.proprio[key][1:])
             np.testing.assert_array_equal(episode.actions[key][-1], episode.proprio[key][-1])
-        gripper = episode.proprio["gripper"]
-        assert gripper.min() >= GRIPPER_RANGE[0] and gripper.max() <= GRIPPER_RANGE[1]
 
 
 def test_plausible_magnitudes_and_roll_wraps() -> None:

@@ -22,7 +22,8 @@ from human2locoman.errors import ConfigError
 
 DEFAULT_IMAGE_SIZE = (48, 128)
 GRIPPER_RANGE = (0.01, 1.8)
-"""Robot gripper angle, closed .. open (rad); human grasp state is in [0, 1]."""
+"""Gripper angle, closed .. open (rad). Human grasp states use it too: the reference recorder maps the
+thumb-index distance onto the same angle range."""
 EEF_CENTRES = {"right": (0.32, -0.15, -0.18), "left": (0.32, 0.15, -0.18)}
 EEF_ROLL_CENTRES = {"right": np.pi, "left": 0.0}
 DEFAULT_JOINTS = np.array([0.0, 0.9, -1.8] * 4 + [-np.pi / 8, 0.0, 1.57] * 2)
@@ -56,8 +57,7 @@ def make_episode(
         arm: _pose_track(rng, time, EEF_CENTRES[arm], 0.06, (EEF_ROLL_CENTRES[arm], 0.0, 0.0), 0.25)
         for arm in ("right", "left")
     }
-    human = embodiment.body == "human"
-    low, high = (0.0, 1.0) if human else GRIPPER_RANGE
+    low, high = GRIPPER_RANGE
     gripper = low + (high - low) * (0.5 + 0.5 * np.tanh(2.0 * _smooth(rng, time, 2, 1.0)))
     eef = np.concatenate([eefs["right"], eefs["left"]], axis=-1)
     proprio = {
@@ -66,7 +66,7 @@ def make_episode(
         "eef_to_body": eef_to_body(body, eef),
         "gripper": gripper,
     }
-    if human:
+    if embodiment.body == "human":
         actions = {name: proprio[name].copy() for name in schema.ACTION_DIMS}
         other = {f"{arm}_hand_joints": _hand_landmarks(rng, time, eefs[arm]) for arm in ("right", "left")}
     else:
