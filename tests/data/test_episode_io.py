@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import pickle
 from pathlib import Path
 
@@ -235,3 +236,23 @@ def test_eef_to_body_matches_pose_algebra() -> None:
         got = relative[:, 6 * arm : 6 * arm + 6]
         np.testing.assert_allclose(got[:, :3], eef[:, 6 * arm : 6 * arm + 3] - body[:, :3])
         np.testing.assert_allclose(geometry.rpy_to_matrix(got[:, 3:]), in_body[:, :3, :3], atol=1e-9)
+
+
+def _send_frame_sums(episode_file: EpisodeFile, queue: multiprocessing.Queue) -> None:
+    queue.put([int(episode_file.image("main", t).astype(np.int64).sum()) for t in range(episode_file.length)])
+    episode_file.close()
+
+
+def test_episode_file_reads_in_a_forked_child_after_the_parent(tmp_path: Path) -> None:
+    path = write_episode(tmp_path / "episode_0.hdf5", make_episode("human_bimanual", 6, image_size=(16, 32)))
+    episode_file = EpisodeFile(path)
+    expected = [int(episode_file.image("main", t).astype(np.int64).sum()) for t in range(6)]  # parent handle open
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    child = context.Process(target=_send_frame_sums, args=(episode_file, queue))  # inherited, not pickled
+    child.start()
+    assert queue.get(timeout=60) == expected
+    child.join(timeout=60)
+    assert child.exitcode == 0
+    np.testing.assert_array_equal(episode_file.image("main", 5), read_episode(path).images["main"][5])
+    episode_file.close()
