@@ -98,7 +98,7 @@ class MessageGate:
             except MessageError as exc:
                 self._drop("malformed", str(exc))
                 return None
-            except (ValueError, TypeError, KeyError, IndexError, AttributeError, UnicodeDecodeError) as exc:
+            except Exception as exc:  # hostile input must never reach the control loop, whatever it breaks
                 self._drop("malformed", f"{type(exc).__name__}: {exc}")
                 return None
             if frame is None:

@@ -225,13 +225,14 @@ class AVPSource:
 class FakeVisionPro:
     """A gRPC server speaking the app's protocol, streaming ``frames()`` to each client at ``fps``.
 
-    ``frames`` is called once per client and returns the frames to send; with ``fps=None`` they go out
-    as fast as the client reads. Binds per ``config`` (127.0.0.1 unless told; a token otherwise).
+    ``frames`` is called once per client and returns what to send: XR frames, or (to inject faults) ready
+    ``HandUpdate`` messages or raw bytes. With ``fps=None`` they go out as fast as the client reads.
+    Binds per ``config`` (127.0.0.1 unless told; a token otherwise).
     """
 
     def __init__(
         self,
-        frames: Callable[[], Iterable[XRFrame]],
+        frames: Callable[[], Iterable[XRFrame | Any]],
         config: ListenerConfig | None = None,
         fps: float | None = 60.0,
     ) -> None:
@@ -240,9 +241,7 @@ class FakeVisionPro:
         self._period = None if fps is None else 1.0 / fps
         self._server = grpc.server(futures.ThreadPoolExecutor(max_workers=4))
         handler = grpc.unary_stream_rpc_method_handler(
-            self._stream,
-            request_deserializer=HandUpdate.FromString,
-            response_serializer=lambda m: m.SerializeToString(),
+            self._stream, request_deserializer=HandUpdate.FromString, response_serializer=_serialize
         )
         self._server.add_generic_rpc_handlers((grpc.method_handlers_generic_handler(SERVICE, {METHOD: handler}),))
         self.port = self._server.add_insecure_port(f"{self.config.host}:{self.config.port}")
@@ -273,4 +272,8 @@ class FakeVisionPro:
             if self._period is not None:
                 _time.sleep(max(0.0, next_send - _time.monotonic()))
                 next_send += self._period
-            yield frame_to_hand_update(frame)
+            yield frame_to_hand_update(frame) if isinstance(frame, XRFrame) else frame
+
+
+def _serialize(message: Any) -> bytes:
+    return message if isinstance(message, bytes) else message.SerializeToString()

@@ -1,0 +1,100 @@
+"""Network safety: local binds by default, tokens for the rest, and every bad message counted and dropped."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+import pytest
+import zmq
+
+from human2locoman.errors import ConfigError
+from human2locoman.teleop.net import ListenerConfig, MessageGate, is_local_host
+from human2locoman.teleop.sources.avp import AVPSource, FakeVisionPro, HandUpdate, frame_to_hand_update
+from human2locoman.teleop.sources.base import HandHold
+from human2locoman.teleop.sources.scripted import SwayOperator
+from human2locoman.teleop.sources.vuer import VuerListener
+from human2locoman.teleop.xr import zup_pose_to_yup
+
+
+def test_listeners_bind_locally_unless_told_and_need_a_token_elsewhere() -> None:
+    assert ListenerConfig(port=1).host == "127.0.0.1"
+    assert is_local_host("localhost") and is_local_host("::1") and not is_local_host("10.0.0.2")
+    with pytest.raises(ConfigError, match=r"10\.0\.0\.2"):
+        ListenerConfig(port=1, host="10.0.0.2")
+    config = ListenerConfig(port=1, host="10.0.0.2", token="abc")
+    assert config.token_ok("abc") and not config.token_ok("abd") and not config.token_ok(None)
+
+
+def test_the_gate_never_raises_and_counts_each_reason() -> None:
+    rng = np.random.default_rng(3)
+    gate = MessageGate("test", max_message_bytes=4096)
+    hands = HandHold()
+
+    def parse(raw: bytes | str):
+        from human2locoman.teleop.sources.avp import hand_update_to_frame
+
+        return hand_update_to_frame(HandUpdate.FromString(raw), 1.0, hands)
+
+    for _ in range(200):
+        assert gate.admit(rng.bytes(int(rng.integers(1, 400))), parse) is None
+    assert gate.admit(b"\x00" * 5000, parse) is None
+    assert gate.stats.accepted == 0
+    assert gate.stats.oversized == 1
+    assert gate.stats.malformed == 200
+
+
+def test_avp_client_counts_undecodable_and_degenerate_messages() -> None:
+    good = frame_to_hand_update(SwayOperator().frame(0.3))
+    nan_head = HandUpdate()
+    nan_head.CopyFrom(good)
+    nan_head.Head.m00 = float("nan")
+    short_skeleton = HandUpdate()
+    short_skeleton.CopyFrom(good)
+    del short_skeleton.right_hand.skeleton.jointMatrices[10:]
+    messages = [b"\x0a\x05garbage", nan_head, short_skeleton, good]
+    with FakeVisionPro(lambda: messages, ListenerConfig(port=0), fps=None) as server:
+        source = AVPSource("127.0.0.1", server.port)
+        deadline = time.monotonic() + 10.0
+        while source.stats.accepted < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        source.close()
+    assert source.stats.accepted == 1
+    assert source.stats.malformed == 3
+
+
+def vuer_json(t: float) -> str:
+    frame = SwayOperator().frame(t)
+    value = {"camera": {"matrix": zup_pose_to_yup(frame.head).T.reshape(-1).tolist()}}
+    value["rightHand"] = zup_pose_to_yup(frame.right_wrist).T.reshape(-1).tolist()
+    value["rightLandmarks"] = (frame.right_landmarks @ np.eye(3)).tolist()
+    return json.dumps({"value": value, "ts": t * 1000.0})
+
+
+def wait_for(predicate, timeout_s: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not predicate() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return predicate()
+
+
+def test_vuer_listener_takes_events_drops_garbage_and_enforces_its_token() -> None:
+    listener = VuerListener(ListenerConfig(port=0, token="s3cret"))
+    push = zmq.Context.instance().socket(zmq.PUSH)
+    push.setsockopt(zmq.LINGER, 0)
+    push.connect(f"tcp://127.0.0.1:{listener.port}")
+    try:
+        push.send_multipart([b"s3cret", vuer_json(0.1).encode()])
+        push.send_multipart([b"wrong", vuer_json(0.2).encode()])
+        push.send(vuer_json(0.3).encode())
+        push.send_multipart([b"s3cret", b"\x00\x01 not json"])
+        push.send_multipart([b"s3cret", vuer_json(0.05).encode()])
+        assert wait_for(lambda: listener.stats.accepted + listener.stats.dropped >= 5)
+    finally:
+        push.close()
+        listener.close()
+    stats = listener.stats
+    assert (stats.accepted, stats.unauthorized, stats.malformed, stats.out_of_order) == (1, 2, 1, 1)
+    frame = listener.poll()
+    assert frame is not None and np.isclose(frame.time, 0.1)

@@ -1,0 +1,115 @@
+"""End to end: a fake Vision Pro drives the simulation into valid episodes; a killed recorder loses only
+the episode in progress; the CLI records and replays."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from human2locoman.cli import main
+from human2locoman.data.episode import list_episodes, next_episode_index, read_episode
+from human2locoman.data.validate import check_episode
+from human2locoman.embodiments import default_registry
+from human2locoman.teleop.loop import LoopConfig, TeleopLoop
+from human2locoman.teleop.mapping import HumanMapper, RobotMapper, active_hands
+from human2locoman.teleop.net import ListenerConfig
+from human2locoman.teleop.recorder import EpisodeRecorder
+from human2locoman.teleop.robots import EnvRobot
+from human2locoman.teleop.sources.avp import AVPSource, FakeVisionPro
+from human2locoman.teleop.sources.scripted import ScriptedSource, SwayOperator
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def sim_robot(body: str, mode: str, fps: float) -> EnvRobot:
+    from human2locoman.sim.env import EnvConfig, H2LEnv
+
+    return EnvRobot(H2LEnv(EnvConfig.quick(body, mode, fps=fps)))  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("body", ["human"])
+def test_fake_vision_pro_drives_the_sim_into_a_valid_episode(tmp_path: Path, body: str) -> None:
+    fps, mode = 10.0, "bimanual"
+    embodiment = default_registry().find(body, mode)
+    scripted = ScriptedSource(SwayOperator(period_s=1.0), fps=60.0)
+    with FakeVisionPro(scripted.frames, ListenerConfig(port=0), fps=60.0) as server:
+        source = AVPSource("127.0.0.1", server.port)
+        robot = sim_robot(body, mode, fps)
+        mapper = HumanMapper() if body == "human" else RobotMapper(mode)
+        config = LoopConfig(fps=fps, auto_start=True, max_episode_s=1.0, episodes=1)
+        recorder = EpisodeRecorder(tmp_path, embodiment, fps, task="toy", operator="fake-avp")
+        loop = TeleopLoop(source, robot, mapper, active_hands(mode), config, recorder)
+        try:
+            ticks = loop.run(realtime=True, max_ticks=200)
+        finally:
+            source.close()
+            robot.close()
+    assert loop.saved == [tmp_path / "episode_0.hdf5"]
+    assert ticks < 200
+    assert check_episode(loop.saved[0]) == []
+    episode = read_episode(loop.saved[0])
+    assert episode.length == 10
+    assert np.ptp(episode.actions["eef"][:, 0]) > 0.005
+    assert source.stats.accepted > 0 and source.stats.dropped == 0
+
+
+def teleop_args(out: Path, *extra: str) -> list[str]:
+    return ["teleop", "--source", "scripted", "--robot", "kinematic", "--task", "toy", "--mode", "unimanual-left",
+            "--out", str(out), *extra]  # fmt: skip
+
+
+def test_a_recorder_killed_mid_episode_leaves_finished_episodes_valid(tmp_path: Path) -> None:
+    out = tmp_path / "episodes"
+    command = [sys.executable, "-m", "human2locoman.cli", *teleop_args(out, "--episodes", "40", "--episode-s", "3.1")]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 90.0
+        while time.monotonic() < deadline and len(list(out.glob("episode_*.hdf5"))) < 3:
+            time.sleep(0.02)
+        os.kill(process.pid, signal.SIGKILL)
+    finally:
+        process.wait(timeout=30)
+    assert process.returncode == -signal.SIGKILL
+    finished = list_episodes(out)
+    assert len(finished) >= 3
+    assert [p.name for p in finished] == [f"episode_{i}.hdf5" for i in range(len(finished))]
+    for path in finished:
+        assert check_episode(path) == []
+    assert next_episode_index(out) == len(finished)
+    assert main(teleop_args(out, "--episodes", "1", "--episode-s", "0.5")) == 0
+    assert check_episode(out / f"episode_{len(finished)}.hdf5") == []
+
+
+def test_cli_records_a_stream_and_replays_it_to_the_same_episodes(tmp_path: Path) -> None:
+    stream = tmp_path / "stream.npz"
+    assert (
+        main(teleop_args(tmp_path / "live", "--episodes", "1", "--episode-s", "1", "--record-stream", str(stream))) == 0
+    )
+    replay = teleop_args(tmp_path / "replay", "--episodes", "1")
+    replay[replay.index("scripted")] = "replay"
+    assert main([*replay, "--stream", str(stream)]) == 0
+    live, again = (
+        read_episode(tmp_path / "live" / "episode_0.hdf5"),
+        read_episode(tmp_path / "replay" / "episode_0.hdf5"),
+    )
+    for key in live.actions:
+        assert np.array_equal(live.actions[key], again.actions[key])
+
+
+def test_cli_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    replay = teleop_args(tmp_path, "--episodes", "1")
+    replay[replay.index("scripted")] = "replay"
+    assert main(replay) == 2
+    assert main([*replay, "--stream", str(tmp_path / "missing.npz")]) == 2
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    assert main([*replay, "--stream", str(tmp_path / "bad.npz")]) == 2
+    errors = capsys.readouterr().err.strip().splitlines()
+    assert len(errors) == 3
+    assert "--stream" in errors[0] and "missing.npz" in errors[1] and "bad.npz" in errors[2]
