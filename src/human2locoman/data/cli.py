@@ -27,11 +27,13 @@ def register(subparsers: Any) -> None:
     synth = actions.add_parser("synth", help="write synthetic episodes (smooth random motion, simple images)")
     synth.add_argument("directory", type=Path, metavar="DIR")
     synth.add_argument("--embodiment", required=True, help="registry name, e.g. locoman_unimanual_right")
-    synth.add_argument("--episodes", type=int, default=4)
-    synth.add_argument("--length", type=int, default=60, help="frames per episode")
-    synth.add_argument("--image-size", type=image_size, default=(48, 128), metavar="HxW", help="main view size")
-    synth.add_argument("--fps", type=float, default=60.0)
-    synth.add_argument("--seed", type=int, default=0)
+    synth.add_argument("--episodes", type=int, default=4, help="number of episodes (default: %(default)s)")
+    synth.add_argument("--length", type=int, default=60, help="frames per episode (default: %(default)s)")
+    synth.add_argument(
+        "--image-size", type=image_size, default=(48, 128), metavar="HxW", help="main view; wrist is H x W/2 (48x128)"
+    )
+    synth.add_argument("--fps", type=float, default=60.0, help="frame rate (default: %(default)s)")
+    synth.add_argument("--seed", type=int, default=0, help="episode seeds derive from it (default: %(default)s)")
     synth.add_argument("--raw", action="store_true", help="store raw frames instead of JPEG")
     synth.set_defaults(func=synth_command)
 
