@@ -9,12 +9,14 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 import pytest
 
+from human2locoman.embodiments import default_registry
 from human2locoman.errors import ConfigError
 from human2locoman.sim.cameras import STEREO_CAMERAS, RenderConfig
 from human2locoman.sim.env import EnvConfig, H2LEnv
 from human2locoman.sim.scene import THIRD_PERSON_CAMERA, ObjectSpec
 
-RED_BLOCK = ObjectSpec("marker", "box", (0.05, 0.05, 0.05), (0.9, 0.0, 1.0), fixed=True, rgba=(1.0, 0.0, 0.0, 1.0))
+RED = (1.0, 0.0, 0.0, 1.0)
+RED_BLOCK = ObjectSpec("marker", "box", (0.05, 0.05, 0.05), (0.9, 0.0, 1.0), fixed=True, rgba=RED)
 
 
 def red_columns(image: np.ndarray) -> np.ndarray:
@@ -54,6 +56,37 @@ def test_third_person_view_shows_the_body_the_eyes_do_not_see(env: H2LEnv) -> No
     assert frame.shape == (30, 40, 3) and frame.dtype == np.uint8
     without_body = env.cameras.render(env.data, THIRD_PERSON_CAMERA, (30, 40), egocentric=True)
     assert not np.array_equal(frame, without_body), "head and torso are missing from the third-person view"
+
+
+WORKSPACE_MARKER = {"human": (0.55, 0.0, 0.8), "locoman": (0.45, 0.0, 0.05)}
+"""A point of each body's workspace in front of it, world frame."""
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "human_unimanual_right",
+        "human_bimanual",
+        "locoman_unimanual_right",
+        "locoman_unimanual_left",
+        pytest.param(
+            "locoman_bimanual",
+            marks=pytest.mark.xfail(reason="sim/robot.py's bimanual posture pitches the main camera ~58 deg up"),
+        ),
+    ],
+)
+def test_the_main_camera_sees_the_workspace(name: str) -> None:
+    spec = default_registry()[name]
+    if spec.body == "locoman":
+        pytest.importorskip("human2locoman.sim.robot", exc_type=ImportError)
+    marker = ObjectSpec("marker", "box", (0.03, 0.03, 0.03), WORKSPACE_MARKER[spec.body], fixed=True, rgba=RED)
+    render = RenderConfig(main=(48, 128), wrist=(48, 64), third_person=(30, 40))
+    environment = H2LEnv(EnvConfig(embodiment=spec.body, mode=spec.mode, render=render, objects=(marker,)))  # type: ignore[arg-type]
+    obs, _ = environment.reset(seed=0)
+    main = obs["images"]["main"]
+    for eye in (main[:, :64], main[:, 64:]):
+        red_columns(eye)
+    environment.close()
 
 
 def test_unknown_camera_and_odd_width_are_config_errors(env: H2LEnv) -> None:

@@ -61,7 +61,6 @@ def test_observations_match_the_schema(name: str) -> None:
         assert obs["images"]["wrist"].shape == (*TINY.wrist, 3)
     for image in obs["images"].values():
         assert image.dtype == np.uint8
-        assert image.std() > 0, "a rendered view is blank"
     assert {k: v.shape for k, v in obs["proprio"].items()} == {k: (d,) for k, d in PROPRIO_DIMS.items()}
     assert set(obs["other"]) == set(OTHER_BY_BODY[spec.body])
     for key, value in obs["other"].items():

@@ -175,7 +175,9 @@ class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
                 "eef_to_body": eef_to_body(body, eef),
                 "gripper": np.asarray(state.gripper, dtype=np.float64),
             },
-            "other": {key: np.asarray(value, dtype=np.float64) for key, value in state.other.items()},
+            "other": {
+                key: np.asarray(getattr(state, key), dtype=np.float64) for key in OTHER_BY_BODY[self.config.embodiment]
+            },
         }
 
     def render(self) -> np.ndarray:

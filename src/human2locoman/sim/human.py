@@ -69,9 +69,14 @@ class HumanState:
     landmarks: np.ndarray
 
     @property
-    def other(self) -> dict[str, np.ndarray]:
-        """The schema's ``other/`` streams: ``right_hand_joints`` and ``left_hand_joints``, (75,) each."""
-        return {f"{hand}_hand_joints": self.landmarks[i].reshape(-1) for i, hand in enumerate(HANDS)}
+    def right_hand_joints(self) -> np.ndarray:
+        """``(75,)`` the schema's ``other/right_hand_joints``."""
+        return self.landmarks[0].reshape(-1)
+
+    @property
+    def left_hand_joints(self) -> np.ndarray:
+        """``(75,)`` the schema's ``other/left_hand_joints``."""
+        return self.landmarks[1].reshape(-1)
 
 
 class HumanDemonstrator:
