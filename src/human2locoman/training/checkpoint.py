@@ -268,3 +268,85 @@ def image_sizes_of(meta: CheckpointMeta) -> dict[str, tuple[int, int]]:
 
 def embodiment_specs(embodiments: Sequence[Embodiment]) -> dict[str, dict[str, Any]]:
     return {e.name: e.to_dict() for e in embodiments}
+
+
+# ---------------------------------------------------------------------------------------------- policies
+
+TRUNK_PREFIX = "trunk."
+TOKENIZER_PREFIX = "tokenizers."
+TOKENIZER_ATTENTION = ".cross_attn."
+
+
+def _tokenizer_attention_sources(
+    policy: nn.Module, tensors: Mapping[str, torch.Tensor], source_modes: Mapping[str, str]
+) -> dict[str, torch.Tensor]:
+    """For each ``tokenizers.<emb>.<modality>.cross_attn.*`` of ``policy``, the checkpoint tensor of the
+    same modality: from the same embodiment if present, else one of the same mode, else the first by name."""
+    embodiments = getattr(policy, "embodiments", {})
+    chosen: dict[str, torch.Tensor] = {}
+    for key in policy.state_dict():
+        if not key.startswith(TOKENIZER_PREFIX) or TOKENIZER_ATTENTION not in key:
+            continue
+        target, rest = key[len(TOKENIZER_PREFIX) :].split(".", 1)
+        mode = getattr(embodiments.get(target), "mode", None)
+        ranked = sorted(source_modes, key=lambda name: (name != target, source_modes[name] != mode, name))
+        for source in ranked:
+            candidate = f"{TOKENIZER_PREFIX}{source}.{rest}"
+            if candidate in tensors:
+                chosen[key] = tensors[candidate]
+                break
+    return chosen
+
+
+def initialize_from(policy: nn.Module, directory: str | Path, mode: str = "trunk") -> list[str]:
+    """Copy the trunk (and, for ``trunk+tokenizer_attention``, the tokenizers' cross-attention) of a
+    checkpoint into ``policy``; everything else keeps its fresh initialisation. Returns the copied keys."""
+    where = str(resolve_checkpoint_dir(directory))
+    meta = read_meta(directory)
+    tensors = read_tensors(directory)
+    own = policy.state_dict()
+    trunk_keys = sorted(k for k in own if k.startswith(TRUNK_PREFIX))
+    theirs = {k for k in tensors if k.startswith(TRUNK_PREFIX)}
+    if set(trunk_keys) != theirs:
+        missing = sorted(set(trunk_keys) - theirs)[:2] + sorted(theirs - set(trunk_keys))[:2]
+        raise ConfigError(
+            f"--init {where}: its '{meta.model_name}' trunk does not fit this model (differs at {', '.join(missing)})"
+        )
+    selected = {k: tensors[k] for k in trunk_keys}
+    if mode == "trunk+tokenizer_attention":
+        modes = {name: str(spec.get("mode")) for name, spec in meta.embodiments.items()}
+        selected.update(_tokenizer_attention_sources(policy, tensors, modes))
+    elif mode != "trunk":
+        raise ConfigError(f"init.mode must be trunk or trunk+tokenizer_attention, got {mode!r}")
+    for key, value in selected.items():
+        if own[key].shape != value.shape:
+            raise ConfigError(
+                f"--init {where}: '{key}' has shape {tuple(value.shape)}, this model needs {tuple(own[key].shape)}"
+            )
+    policy.load_state_dict(selected, strict=False)
+    return sorted(selected)
+
+
+def statistics_of(meta: CheckpointMeta) -> Any:
+    """The normalisation ``Statistics`` the checkpoint's policy was trained with."""
+    from human2locoman.data.statistics import Statistics
+
+    return Statistics.from_dict(meta.statistics, source="checkpoint.json:statistics")
+
+
+def load_policy(directory: str | Path, device: str | torch.device = "cpu") -> tuple[nn.Module, CheckpointMeta]:
+    """``(policy in eval mode, metadata)`` from a checkpoint directory, for inference and evaluation."""
+    from human2locoman.policy.registry import build_policy
+
+    where = str(resolve_checkpoint_dir(directory))
+    meta = read_meta(directory)
+    embodiments = embodiments_of(meta)
+    policy = build_policy(
+        meta.model_name,
+        meta.model_config,
+        embodiments=list(embodiments.values()),
+        image_sizes=image_sizes_of(meta),
+        chunk_size=int(meta.chunk_size),
+    )
+    load_weights(policy, read_tensors(directory), where)
+    return policy.to(device).eval(), meta

@@ -87,14 +87,13 @@ def unwrap(model: nn.Module) -> nn.Module:
     return model.module if isinstance(model, DistributedDataParallel) else model
 
 
-def mean_across_ranks(values: dict[str, float], context: DistContext, device: torch.device) -> dict[str, float]:
-    """Average scalar metrics over ranks (identity for one process). Keys must be the same on all ranks."""
-    if not context.enabled or not values:
-        return values
-    keys = sorted(values)
-    tensor = torch.tensor([values[k] for k in keys], dtype=torch.float64, device=device)
+def sum_across_ranks(values: Sequence[float], context: DistContext, device: torch.device) -> list[float]:
+    """Element-wise sums of ``values`` over ranks (identity for one process)."""
+    if not context.enabled:
+        return list(values)
+    tensor = torch.tensor(list(values), dtype=torch.float64, device=device)
     dist.all_reduce(tensor)
-    return dict(zip(keys, (tensor / context.world_size).tolist(), strict=True))
+    return [float(v) for v in tensor.tolist()]
 
 
 def gather_objects(obj: Any, context: DistContext) -> list[Any]:

@@ -1,4 +1,8 @@
-"""Device choice, bf16 autocast and channels_last: each resolved once from the config, all switchable."""
+"""Device choice and bf16 autocast, resolved once from the config, both switchable.
+
+channels_last is an option of the policies' image encoders (``PolicyConfig.channels_last``); the trainer
+sets it from ``TrainConfig.channels_last``.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +13,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import torch
-from torch import nn
 
 from human2locoman.errors import ConfigError
 
@@ -49,11 +52,10 @@ def bf16_supported(device: torch.device) -> bool:
 
 @dataclass(frozen=True)
 class Precision:
-    """The resolved numeric setup of a run: autocast dtype (None = fp32) and memory format."""
+    """The resolved numeric setup of a run: its device and autocast dtype (None = fp32)."""
 
     device: torch.device
     autocast_dtype: torch.dtype | None
-    channels_last: bool
 
     @property
     def name(self) -> str:
@@ -65,22 +67,8 @@ class Precision:
             return contextlib.nullcontext()
         return torch.autocast(device_type=self.device.type, dtype=self.autocast_dtype)
 
-    def prepare_model(self, model: nn.Module) -> nn.Module:
-        """Move ``model`` to the device (channels_last for its 4-D conv weights when enabled)."""
-        model.to(self.device)
-        if self.channels_last:
-            model.to(memory_format=torch.channels_last)
-        return model
 
-    def prepare_tensor(self, tensor: torch.Tensor) -> torch.Tensor:
-        """Move one batch tensor to the device; images ``(B, 3, H, W)`` become channels_last when enabled."""
-        tensor = tensor.to(self.device, non_blocking=True)
-        if self.channels_last and tensor.dim() == 4 and tensor.is_floating_point():
-            tensor = tensor.contiguous(memory_format=torch.channels_last)
-        return tensor
-
-
-def resolve_precision(precision: str, device: torch.device, channels_last: bool) -> Precision:
+def resolve_precision(precision: str, device: torch.device) -> Precision:
     """``auto`` -> bf16 where the hardware supports it natively, else fp32; ``bf16`` forces it."""
     if precision not in ("auto", "fp32", "bf16"):
         raise ConfigError(f"precision must be auto, fp32 or bf16, got {precision!r}")
@@ -89,4 +77,4 @@ def resolve_precision(precision: str, device: torch.device, channels_last: bool)
         if device.type == "cuda":
             raise ConfigError("precision: bf16 requested but this GPU does not support it (use fp32 or auto)")
         log.warning("precision: this CPU has no native bf16; bf16 autocast will be slow")
-    return Precision(device=device, autocast_dtype=torch.bfloat16 if use_bf16 else None, channels_last=channels_last)
+    return Precision(device=device, autocast_dtype=torch.bfloat16 if use_bf16 else None)

@@ -1,0 +1,406 @@
+"""The trainer: one loop for scratch, pretraining, finetuning (``init``) and co-training, 1 or N processes.
+
+Batch order is a pure function of ``(seed, step)``: step ``s`` takes batch ``s % n`` of sampler epoch
+``s // n`` (``n`` batches per epoch), and every rank takes its slice of that global batch. With the
+model, optimizer and RNG states restored from ``checkpoints/last``, a resumed run repeats the loss
+curve of an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import random
+import time
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+from torch.utils.data import DataLoader, Sampler
+
+from human2locoman.data.dataset import DataConfig, SampleKey
+from human2locoman.data.episode import EpisodeFile, list_episodes
+from human2locoman.data.loader import Loaders, build_loaders
+from human2locoman.data.sampler import EmbodimentBatchSampler
+from human2locoman.embodiments import Registry, default_registry
+from human2locoman.errors import ConfigError, DataError, UserError
+from human2locoman.policy.base import Policy
+from human2locoman.policy.registry import build_policy, make_config, policy_classes
+from human2locoman.training import checkpoint as ckpt
+from human2locoman.training import distributed as dist_utils
+from human2locoman.training.config import TrainConfig, from_dict
+from human2locoman.training.logging import RunLogger
+from human2locoman.training.precision import Precision, resolve_device, resolve_precision
+
+log = logging.getLogger(__name__)
+
+CHECKPOINT_DIR = "checkpoints"
+LAST = "last"
+BEST = "best"
+INJECTED_MODEL_KEYS = ("trunk_dropout", "channels_last")
+"""Policy config keys the trainer sets from its own config (``trunk_dropout``, ``channels_last``)."""
+
+Batch = dict[str, dict[str, Tensor]]
+
+
+class TrainingDivergedError(UserError):
+    """The loss became NaN or Inf; the last good checkpoint is kept."""
+
+    exit_code = 3
+
+
+@dataclass
+class TrainResult:
+    """What a run did: per-step training losses (index = step), validation losses by step, best."""
+
+    start_step: int
+    steps: int
+    losses: list[float] = field(default_factory=list)
+    val_losses: dict[int, float] = field(default_factory=dict)
+    best_val_loss: float | None = None
+    run_dir: Path | None = None
+
+
+class StepBatches(Sampler[list[SampleKey]]):
+    """Infinite global batches from ``start_step`` on, each cut to this rank's slice.
+
+    ``sampler`` is an epoch-seeded batch sampler (``set_epoch`` + ``__len__`` batches per epoch).
+    """
+
+    def __init__(self, sampler: EmbodimentBatchSampler, start_step: int, context: dist_utils.DistContext) -> None:
+        self.sampler = sampler
+        self.start_step = start_step
+        self.context = context
+
+    def __iter__(self) -> Iterator[list[SampleKey]]:
+        per_epoch = len(self.sampler)
+        epoch, skip = divmod(self.start_step, per_epoch)
+        while True:
+            self.sampler.set_epoch(epoch)
+            for position, batch in enumerate(self.sampler):
+                if position >= skip:
+                    yield dist_utils.rank_slice(batch, self.context)
+            epoch, skip = epoch + 1, 0
+
+
+def select_embodiments(selectors: Sequence[str] | None, dirs: Sequence[Path], registry: Registry) -> list[str] | None:
+    """Embodiment names for ``selectors`` (names, or ``human`` / ``locoman`` for all of that body).
+
+    A body selector is resolved against the embodiments that occur in ``dirs``. None keeps all.
+    """
+    if selectors is None:
+        return None
+    names: list[str] = []
+    present: list[str] | None = None
+    for selector in selectors:
+        if selector in registry:
+            names.append(registry[selector].name)
+            continue
+        if selector not in ("human", "locoman"):
+            valid = ", ".join(["human", "locoman", *registry.names()])
+            raise ConfigError(f"embodiments: unknown selector '{selector}' (valid: {valid})")
+        if present is None:
+            present = _embodiments_in(dirs, registry)
+        names += [name for name in present if registry[name].body == selector]
+    names = sorted(set(names))
+    if not names:
+        where = ", ".join(str(d) for d in dirs)
+        raise DataError(where, f"no episodes of the selected embodiments ({', '.join(selectors)})")
+    return names
+
+
+def _embodiments_in(dirs: Sequence[Path], registry: Registry) -> list[str]:
+    found: set[str] = set()
+    for directory in dirs:
+        if not directory.is_dir():
+            raise DataError(directory, "no such directory")
+        for path in list_episodes(directory):
+            with EpisodeFile(path, registry=registry) as episode:
+                found.add(episode.embodiment)
+    return sorted(found)
+
+
+def policy_config(config: TrainConfig) -> dict[str, Any]:
+    """``model.config`` with the trainer-owned keys (trunk dropout, channels_last) set."""
+    values = dict(config.model.config)
+    for key in INJECTED_MODEL_KEYS:
+        if key in values:
+            raise ConfigError(f"model.config.{key}: set the top-level '{key}' instead")
+    config_class, _ = policy_classes(config.model.name)
+    known = {f.name for f in dataclasses.fields(config_class)}
+    if "trunk_dropout" in known:
+        values["trunk_dropout"] = config.trunk_dropout
+    if "channels_last" in known:
+        values["channels_last"] = config.channels_last
+    return values
+
+
+def _to_device(batch: Mapping[str, Mapping[str, Tensor]], device: torch.device) -> Batch:
+    return {emb: {k: v.to(device, non_blocking=True) for k, v in sample.items()} for emb, sample in batch.items()}
+
+
+def _seed_everything(seed: int) -> None:
+    torch.manual_seed(seed)
+    np.random.seed(seed % 2**32)
+    random.seed(seed)
+
+
+class Trainer:
+    """Builds data, policy and optimizer from a ``TrainConfig`` and runs the loop.
+
+    ``run_dir`` receives ``checkpoints/last``, ``checkpoints/best`` and ``tensorboard/``. ``resume``
+    continues from ``checkpoints/last`` (model, optimizer, step, RNG states).
+    """
+
+    def __init__(
+        self,
+        config: TrainConfig,
+        data_dirs: Sequence[str | Path],
+        run_dir: str | Path,
+        *,
+        resume: bool = False,
+        progress: bool = True,
+        registry: Registry | None = None,
+    ) -> None:
+        self.config = config
+        self.data_dirs = [Path(d) for d in data_dirs]
+        self.run_dir = Path(run_dir)
+        self.resume = resume
+        self.progress = progress
+        self.registry = registry or default_registry()
+        self.context = dist_utils.env_context()
+        self.device = resolve_device(config.device, self.context.local_rank)
+        self.precision: Precision = resolve_precision(config.precision, self.device)
+        self.data_config: DataConfig = from_dict(DataConfig, config.data, "data")
+        make_config(config.model.name, policy_config(config))  # a bad model option fails before data loads
+
+    # ------------------------------------------------------------------------------------------ setup
+
+    @property
+    def checkpoint_dir(self) -> Path:
+        return self.run_dir / CHECKPOINT_DIR
+
+    def _build_loaders(self) -> Loaders:
+        c = self.config
+        if c.batch_size % self.context.world_size:
+            raise ConfigError(f"batch_size {c.batch_size} must be divisible by {self.context.world_size} processes")
+        embodiments = select_embodiments(c.embodiments, self.data_dirs, self.registry)
+        return build_loaders(
+            self.data_dirs,
+            self.data_config,
+            c.batch_size,
+            c.num_workers,
+            c.seed,
+            embodiments,
+            registry=self.registry,
+            progress=self.progress and self.context.is_main,
+        )
+
+    def _build_policy(self, loaders: Loaders) -> Policy:
+        _seed_everything(self.config.seed)  # identical initial weights on every rank
+        return build_policy(
+            self.config.model.name,
+            policy_config(self.config),
+            embodiments=[self.registry[name] for name in loaders.embodiments],
+            image_sizes=self.data_config.image_sizes,
+            chunk_size=self.data_config.chunk_size,
+        )
+
+    def _train_iterator(self, loaders: Loaders, start_step: int) -> Iterator[Batch]:
+        sampler = loaders.train.batch_sampler
+        if not isinstance(sampler, EmbodimentBatchSampler):
+            raise TypeError(f"expected an EmbodimentBatchSampler, got {type(sampler).__name__}")
+        loader = DataLoader(
+            loaders.train_dataset,
+            batch_sampler=StepBatches(sampler, start_step, self.context),
+            collate_fn=loaders.train.collate_fn,
+            num_workers=self.config.num_workers,
+            worker_init_fn=loaders.train.worker_init_fn,
+            generator=torch.Generator().manual_seed(self.config.seed + start_step),
+        )
+        return iter(loader)
+
+    def _validation_batches(self, loaders: Loaders) -> list[int]:
+        """Indices of the fixed validation subset that this rank evaluates."""
+        if loaders.val is None:
+            return []
+        count = min(self.config.eval_batches, len(loaders.val))
+        return list(range(self.context.rank, count, self.context.world_size))
+
+    def _meta(
+        self, policy: Policy, loaders: Loaders, step: int, best: float | None, val: float | None
+    ) -> ckpt.CheckpointMeta:
+        return ckpt.CheckpointMeta(
+            model_name=self.config.model.name,
+            model_config=policy.config.to_dict(),
+            train_config=self.config.to_dict(),
+            embodiments=ckpt.embodiment_specs([self.registry[n] for n in loaders.embodiments]),
+            statistics=loaders.statistics.to_dict(),
+            image_sizes={view: list(size) for view, size in self.data_config.image_sizes.items()},
+            chunk_size=self.data_config.chunk_size,
+            step=step,
+            seed=self.config.seed,
+            best_val_loss=best,
+            val_loss=val,
+        )
+
+    # ------------------------------------------------------------------------------------------ loop
+
+    def fit(self) -> TrainResult:
+        """Train to ``config.steps``; raises TrainingDivergedError on a non-finite loss."""
+        dist_utils.init_process_group(self.context, self.device)
+        try:
+            return self._fit()
+        finally:
+            dist_utils.shutdown()
+
+    def _fit(self) -> TrainResult:
+        c, context, device = self.config, self.context, self.device
+        loaders = self._build_loaders()
+        policy = self._build_policy(loaders)
+        if c.init.checkpoint is not None and not self.resume:
+            copied = ckpt.initialize_from(policy, c.init.checkpoint, c.init.mode)
+            log.info("initialised %d tensors from %s (%s)", len(copied), c.init.checkpoint, c.init.mode)
+        policy.to(device)
+        optimizer = torch.optim.AdamW(
+            [p for p in policy.parameters() if p.requires_grad],
+            lr=c.optimizer.lr,
+            weight_decay=c.optimizer.weight_decay,
+            fused=device.type in ("cpu", "cuda"),  # one kernel per step: several times faster than foreach
+        )
+        start_step, best, rng_states = 0, None, None
+        if self.resume:
+            start_step, best, rng_states = self._restore(policy, optimizer)
+        model = dist_utils.wrap_model(policy, context, device)
+        result = TrainResult(start_step=start_step, steps=c.steps, best_val_loss=best, run_dir=self.run_dir)
+        if start_step >= c.steps:
+            log.info("nothing to do: the run is already at step %d of %d", start_step, c.steps)
+            return result
+        _seed_everything(c.seed + context.rank)
+        batches = self._train_iterator(loaders, start_step)
+        if rng_states is not None:
+            if len(rng_states) == context.world_size:
+                ckpt.set_rng_state(rng_states[context.rank])
+            else:
+                log.warning(
+                    "resume: RNG states saved for %d processes, not %d; reseeded", len(rng_states), context.world_size
+                )
+        validation = self._validation_batches(loaders)
+        evaluate = loaders.val is not None
+        window_start, window_steps = time.perf_counter(), 0
+        with RunLogger(self.run_dir, start_step, c.steps, enabled=context.is_main, progress=self.progress) as run_log:
+            run_log.message(
+                f"training {c.model.name} on {', '.join(loaders.embodiments)}: steps {start_step}..{c.steps}, "
+                f"batch {c.batch_size}, {self.precision.name} on {device}, {context.world_size} process(es)"
+            )
+            for step in range(start_step, c.steps):
+                batch = _to_device(next(batches), device)
+                loss, info = self._train_step(model, optimizer, batch)
+                if not math.isfinite(loss):
+                    self._diverged(step, run_log)
+                done = step + 1
+                window_steps += 1
+                result.losses.append(loss)
+                val_loss = None
+                if evaluate and (done % c.eval_every == 0 or done == c.steps):
+                    val_loss = self._validate(policy, loaders, validation)
+                    result.val_losses[done] = val_loss
+                    run_log.scalars(done, {"val/loss": val_loss})
+                    if best is None or val_loss < best:
+                        best = result.best_val_loss = val_loss
+                        self._save(BEST, policy, None, loaders, done, best, val_loss)
+                if done % c.log_every == 0 or done == c.steps:
+                    elapsed = time.perf_counter() - window_start
+                    rate = window_steps * c.batch_size / max(elapsed, 1e-9)
+                    run_log.scalars(
+                        done, {**info, "lr": optimizer.param_groups[0]["lr"], "samples_per_s": rate}, "train/"
+                    )
+                    window_start, window_steps = time.perf_counter(), 0
+                if done % c.checkpoint_every == 0 or done == c.steps:
+                    self._save(LAST, policy, optimizer, loaders, done, best, val_loss)
+                run_log.advance(loss, val_loss)
+        return result
+
+    def _train_step(
+        self, model: nn.Module, optimizer: torch.optim.Optimizer, batch: Batch
+    ) -> tuple[float, dict[str, float]]:
+        """One optimizer step; returns the loss averaged over ranks (NaN, without a step, if any rank's is)."""
+        optimizer.zero_grad(set_to_none=True)
+        with self.precision.autocast():
+            loss, info = model(batch)
+        if dist_utils.any_rank(not bool(torch.isfinite(loss.detach())), self.context, self.device):
+            return math.nan, info
+        loss.backward()
+        if self.config.optimizer.grad_clip is not None:
+            torch.nn.utils.clip_grad_norm_(model.parameters(), self.config.optimizer.grad_clip)
+        optimizer.step()
+        return dist_utils.sum_across_ranks([float(loss.detach())], self.context, self.device)[
+            0
+        ] / self.context.world_size, info
+
+    @torch.no_grad()
+    def _validate(self, policy: Policy, loaders: Loaders, indices: Sequence[int]) -> float:
+        """Mean loss over the fixed validation subset (its batches spread over the ranks)."""
+        assert loaders.val is not None
+        policy.eval()
+        total, count = 0.0, 0
+        wanted, last = set(indices), max(indices, default=-1)
+        for index, batch in enumerate(loaders.val):
+            if index > last:
+                break
+            if index in wanted:
+                with self.precision.autocast():
+                    loss, _ = policy(_to_device(batch, self.device))
+                total, count = total + float(loss), count + 1
+        policy.train()
+        sums = dist_utils.sum_across_ranks([total, float(count)], self.context, self.device)
+        return sums[0] / max(sums[1], 1.0)
+
+    def _save(
+        self,
+        name: str,
+        policy: Policy,
+        optimizer: torch.optim.Optimizer | None,
+        loaders: Loaders,
+        step: int,
+        best: float | None,
+        val: float | None,
+    ) -> None:
+        states = dist_utils.gather_objects(ckpt.rng_state(), self.context)
+        if not self.context.is_main:
+            return
+        meta = self._meta(policy, loaders, step, best, val)
+        meta.rng_states = states
+        ckpt.save_checkpoint(self.checkpoint_dir / name, policy, meta, optimizer)
+
+    def _restore(
+        self, policy: Policy, optimizer: torch.optim.Optimizer
+    ) -> tuple[int, float | None, list[dict[str, Any]]]:
+        last = self.checkpoint_dir / LAST
+        try:
+            meta = ckpt.read_meta(last)
+        except DataError as exc:
+            raise ConfigError(f"--resume: {exc}") from None
+        if meta.model_name != self.config.model.name:
+            raise ConfigError(
+                f"--resume: {last} holds a '{meta.model_name}' model, the config asks '{self.config.model.name}'"
+            )
+        ckpt.load_weights(policy, ckpt.read_tensors(last), str(last))
+        ckpt.load_optimizer_state(optimizer, policy, ckpt.read_tensors(last, ckpt.OPTIMIZER_FILE), str(last))
+        log.info("resuming from %s at step %d", last, meta.step)
+        return meta.step, meta.best_val_loss, meta.rng_states
+
+    def _diverged(self, step: int, run_log: RunLogger) -> None:
+        last = self.checkpoint_dir / LAST
+        kept = (
+            f"last good checkpoint: {last} (step {ckpt.read_meta(last).step})"
+            if (last / ckpt.META_FILE).is_file()
+            else "no checkpoint was written yet"
+        )
+        run_log.close()
+        raise TrainingDivergedError(f"training loss became NaN/Inf at step {step + 1}; stopped ({kept})")
