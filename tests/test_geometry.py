@@ -72,6 +72,13 @@ def test_gimbal_lock(roll: float, yaw: float, pitch: float) -> None:
 
 
 @PROPERTY
+@given(angle, angle, st.floats(1e-9, 1e-3), st.sampled_from([1.0, -1.0]))
+def test_near_gimbal_lock_keeps_full_precision(roll: float, yaw: float, gap: float, sign: float) -> None:
+    matrix = g.rpy_to_matrix([roll, sign * (np.pi / 2 - gap), yaw])
+    np.testing.assert_allclose(g.rpy_to_matrix(g.matrix_to_rpy(matrix)), matrix, atol=1e-12)
+
+
+@PROPERTY
 @given(rotations())
 def test_matrix_rpy_round_trip_for_any_rotation(matrix: np.ndarray) -> None:
     np.testing.assert_allclose(g.rpy_to_matrix(g.matrix_to_rpy(matrix)), matrix, atol=1e-6)

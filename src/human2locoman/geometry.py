@@ -63,8 +63,8 @@ def matrix_to_rpy(matrix: ArrayLike) -> Array:
     """
     m = np.asarray(matrix, dtype=np.float64)
     sin_pitch = np.clip(-m[..., 2, 0], -1.0, 1.0)
-    pitch = np.arcsin(sin_pitch)
     cos_pitch = np.hypot(m[..., 0, 0], m[..., 1, 0])
+    pitch = np.arctan2(sin_pitch, cos_pitch)  # arcsin loses half the digits near +-pi/2
     locked = cos_pitch < 1e-9
     roll = np.where(locked, 0.0, np.arctan2(m[..., 2, 1], m[..., 2, 2]))
     yaw_free = np.arctan2(m[..., 1, 0], m[..., 0, 0])
