@@ -70,8 +70,8 @@ class SafetyConfig:
 class SmoothingConfig:
     """Bounded-speed approach of a new target: metres/s, radians/s, gripper radians/s."""
 
-    max_linear_speed: float = 0.5
-    max_angular_speed: float = 2.0
+    max_linear_speed: float = 0.3
+    max_angular_speed: float = 1.0
     max_gripper_speed: float = 6.0
 
     def __post_init__(self) -> None:

@@ -1,9 +1,11 @@
 """Safety checks of a target before the controller tracks it (paper Sec. III-B).
 
 The target configuration is solved with the controller's own prioritized IK on a scratch ``MjData``, then
-checked for joint limits, manipulator singularity (``sqrt(det(J J^T))`` of each active manipulator's 3x3
-position Jacobian), self-collision (MuJoCo collision between robot geoms; excluded pairs stay excluded) and
-ground clearance of grippers, lifted feet and knees. On any failure the caller keeps the previous target.
+checked for: joint limits; singularity, ``sqrt(det(J J^T))`` of the 3x3 Jacobian of each active gripper's
+position with respect to the three joints of the leg that carries it (the leg positions the gripper; the
+manipulator's joints orient it and barely move its centre, joint 3 not at all); self-collision (MuJoCo
+collision between robot geoms, excluded pairs stay excluded); ground clearance of grippers, lifted feet
+and knees. On any failure the caller keeps the previous target.
 """
 
 from __future__ import annotations
@@ -70,24 +72,24 @@ class SafetyFilter:
             value = self.manipulability(arm)
             if value <= cfg.manipulability_threshold:
                 report.fail(f"singular_{('right', 'left')[arm]}", value)
-        collisions = self.self_collisions()
+        collisions = self.self_collisions(data)
         if collisions:
             report.fail("self_collision", len(collisions))
         self._clearance(targets, report)
         return report
 
     def manipulability(self, arm: int | np.integer) -> float:
-        """Index of manipulator ``arm``'s 3x3 position Jacobian at the scratch configuration."""
+        """Manipulability of gripper ``arm``'s position w.r.t. its leg's joints at the scratch configuration."""
         mujoco.mj_jacSite(self.model, self.scratch, self._jacp, None, int(self.layout.eef_sites[arm]))
-        columns = self.layout.joint_dof[self.layout.arm_joints(arm)]
+        columns = self.layout.joint_dof[self.layout.leg_joints(arm)]
         return manipulability(self._jacp[:, columns])
 
-    def self_collisions(self) -> list[tuple[int, int]]:
-        """Geom pairs of the robot in contact with each other at the scratch configuration."""
-        mujoco.mj_collision(self.model, self.scratch)
+    def self_collisions(self, data: mujoco.MjData) -> list[tuple[int, int]]:
+        """Geom pairs of the robot touching each other in ``data`` (its kinematics must be current)."""
+        mujoco.mj_collision(self.model, data)
         bodies = self.model.geom_bodyid
         pairs = []
-        for contact in self.scratch.contact[: self.scratch.ncon]:
+        for contact in data.contact[: data.ncon]:
             g1, g2 = int(contact.geom[0]), int(contact.geom[1])
             if int(bodies[g1]) in self._robot_bodies and int(bodies[g2]) in self._robot_bodies:
                 pairs.append((g1, g2))

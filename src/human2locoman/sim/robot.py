@@ -248,8 +248,8 @@ class LocoManRobot:
         """The current mode's nominal command ``(20,)`` in the unified frame."""
         return self._targets_to_command(self._nominal_targets(self.mode))
 
-    def set_target(self, command: np.ndarray) -> SafetyReport:
-        """Set the goal command ``(20,)``; rejected (previous goal kept) when a safety check fails."""
+    def set_target(self, command: np.ndarray) -> None:
+        """Set the goal command ``(20,)``; rejected (previous goal kept, see ``last_report``) when unsafe."""
         goal = np.asarray(command, dtype=np.float64)
         if goal.shape != (20,):
             raise CommandError(f"robot command must have shape (20,), got {goal.shape}")
@@ -259,13 +259,11 @@ class LocoManRobot:
         lo = -np.array(TORSO_RPY_RANGE)
         goal[3:6] = np.clip(goal[3:6], lo, -lo)
         goal[18:20] = np.clip(goal[18:20], self.layout.gripper_range[:, 0], self.layout.gripper_range[:, 1])
-        if self._keyframes or self._segment is not None:
-            return SafetyReport()
-        report = self.safety.check(self._command_to_targets(goal), self.data.qpos)
-        self.last_report = report
-        if report.ok:
+        if self.in_transition:
+            return
+        self.last_report = self.safety.check(self._command_to_targets(goal), self.data.qpos)
+        if self.last_report.ok:
             self._goal = goal
-        return report
 
     def _command_to_targets(self, command: np.ndarray) -> WbcTargets:
         """World targets of a unified-frame command in the current mode (unused parts from nominal)."""
