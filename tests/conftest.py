@@ -116,7 +116,8 @@ def official_episode() -> OfficialEpisode:
                     f.create_dataset(key, data=arrays[view])
                     continue
                 encoded = [
-                    cv2.imencode(".jpg", cv2.cvtColor(im, cv2.COLOR_RGB2BGR))[1].reshape(-1) for im in arrays[view]
+                    cv2.imencode(".jpg", im)[1].reshape(-1)
+                    for im in arrays[view]  # RGB in, as the official tools
                 ]
                 if jpeg == "vlen":
                     dataset = f.create_dataset(key, shape=(length,), dtype=h5py.vlen_dtype(np.uint8))

@@ -124,7 +124,7 @@ def test_episode_file_is_lazy_and_picklable(tmp_path: Path) -> None:
         assert ef.image_shape("main") == (16, 40, 3) and ef.image_shape("wrist") == (16, 20, 3)
         jpeg = ef.encoded_image("wrist", 2)
         assert jpeg is not None and jpeg[:2] == b"\xff\xd8"
-        decoded = cv2.cvtColor(cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+        decoded = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
         np.testing.assert_array_equal(ef.image("wrist", 2), decoded)
         clone = pickle.loads(pickle.dumps(ef))
         np.testing.assert_array_equal(clone.image("main", 4), ef.image("main", 4))

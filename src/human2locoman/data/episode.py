@@ -321,8 +321,12 @@ def open_hdf5(path: Path) -> h5py.File:
 
 
 def encode_jpeg(rgb: np.ndarray, quality: int) -> np.ndarray:
-    """``(H, W, 3)`` uint8 RGB -> JPEG bytes as a 1-D uint8 array."""
-    ok, buffer = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, quality])
+    """``(H, W, 3)`` uint8 RGB -> JPEG bytes as a 1-D uint8 array.
+
+    As the official Human2LocoMan recorders do, the RGB array goes to OpenCV unconverted and
+    :func:`decode_jpeg` returns OpenCV's output unconverted, so files of either tool read the same in both.
+    """
+    ok, buffer = cv2.imencode(".jpg", np.ascontiguousarray(rgb), [cv2.IMWRITE_JPEG_QUALITY, quality])
     if not ok:
         raise DataError("<image>", f"OpenCV could not encode a {rgb.shape} frame as JPEG")
     return buffer.reshape(-1)
@@ -330,10 +334,10 @@ def encode_jpeg(rgb: np.ndarray, quality: int) -> np.ndarray:
 
 def decode_jpeg(data: np.ndarray, path: str | Path, key: str) -> np.ndarray:
     """JPEG bytes (1-D uint8) -> ``(H, W, 3)`` uint8 RGB; undecodable data raises ``DataError``."""
-    bgr = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
-    if bgr is None:
+    rgb = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+    if rgb is None:
         raise DataError(path, "undecodable JPEG frame", key)
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    return rgb
 
 
 def _write_contents(f: h5py.File, episode: Episode, embodiment: Embodiment, compress: bool, quality: int) -> None:
