@@ -96,3 +96,22 @@ def make_dataset(root: Path, embodiment: str, episodes: int = 3, length: int = 1
     directory = root / embodiment
     write_dataset(directory, embodiment, episodes, length, image_size=(16, 32), seed=seed)
     return directory
+
+
+def ddp_worker(rank: int, world_size: int, port: int, raw_config: dict, data_dirs: list[str], run_dir: str) -> None:
+    """``torch.multiprocessing.spawn`` target: one rank of a CPU (gloo) DDP run of the trainer."""
+    import os
+
+    from human2locoman.training.trainer import Trainer
+
+    os.environ.update(
+        {
+            "RANK": str(rank),
+            "LOCAL_RANK": str(rank),
+            "WORLD_SIZE": str(world_size),
+            "MASTER_ADDR": "127.0.0.1",
+            "MASTER_PORT": str(port),
+        }
+    )
+    torch.set_num_threads(1)
+    Trainer(train_config(raw_config), data_dirs, run_dir, progress=False).fit()

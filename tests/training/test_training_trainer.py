@@ -1,0 +1,127 @@
+"""The training loop on a tiny policy: overfitting, resume equivalence, NaN stop, validation and logs."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import torch
+from h2l_train_helpers import TinyPolicy, make_dataset, tiny_config
+
+from human2locoman.training import checkpoint as ckpt
+from human2locoman.training.trainer import Trainer, TrainingDivergedError, select_embodiments
+
+NO_VAL = {"chunk_size": 4, "image_sizes": {"main": [16, 32], "wrist": [16, 16]}, "val_fraction": 0.0}
+
+
+@pytest.fixture(autouse=True)
+def one_thread() -> Iterator[None]:
+    """One intra-op thread: on a shared 2-core machine OpenMP spinning makes tiny ops 100x slower."""
+    previous = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(previous)
+
+
+def _weights(run: Path, name: str = "last") -> dict[str, torch.Tensor]:
+    return ckpt.read_tensors(run / "checkpoints" / name)
+
+
+def test_tiny_run_overfits_a_few_episodes(tmp_path: Path) -> None:
+    data = make_dataset(tmp_path, "locoman_unimanual_right", episodes=2, length=8)
+    config = tiny_config(steps=150, data=NO_VAL, eval_every=1000, checkpoint_every=1000, log_every=50)
+    result = Trainer(config, [data], tmp_path / "run", progress=False).fit()
+    first, last = sum(result.losses[:5]) / 5, sum(result.losses[-10:]) / 10
+    assert len(result.losses) == 150
+    assert last < first / 8, (first, last)
+
+
+def test_resume_repeats_the_uninterrupted_run(tmp_path: Path) -> None:
+    data = make_dataset(tmp_path, "locoman_unimanual_right", episodes=3, length=10)
+    # dropout > 0 so the RNG state matters; 10 steps span several sampler epochs
+    full = Trainer(tiny_config(steps=10, trunk_dropout=0.3), [data], tmp_path / "full", progress=False).fit()
+    half = Trainer(tiny_config(steps=4, trunk_dropout=0.3), [data], tmp_path / "split", progress=False).fit()
+    rest = Trainer(tiny_config(steps=10, trunk_dropout=0.3), [data], tmp_path / "split", resume=True, progress=False)
+    resumed = rest.fit()
+    assert resumed.start_step == 4
+    assert half.losses + resumed.losses == pytest.approx(full.losses, rel=1e-6, abs=1e-7)
+    a, b = _weights(tmp_path / "full"), _weights(tmp_path / "split")
+    assert a.keys() == b.keys()
+    for key in a:
+        torch.testing.assert_close(a[key], b[key], rtol=1e-6, atol=1e-7)
+    assert ckpt.read_meta(tmp_path / "split" / "checkpoints" / "last").step == 10
+
+
+def test_resume_without_checkpoint_is_a_config_error(tmp_path: Path) -> None:
+    data = make_dataset(tmp_path, "human_unimanual_left", episodes=2, length=6)
+    with pytest.raises(Exception, match="--resume") as info:
+        Trainer(tiny_config(), [data], tmp_path / "none", resume=True, progress=False).fit()
+    assert type(info.value).__name__ == "ConfigError"
+
+
+def test_nan_loss_stops_and_keeps_the_last_good_checkpoint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    data = make_dataset(tmp_path, "locoman_bimanual", episodes=3, length=10)
+    calls = {"n": 0}
+    original = TinyPolicy.forward
+
+    def poisoned(self: TinyPolicy, batch: object) -> tuple[torch.Tensor, dict[str, float]]:
+        loss, info = original(self, batch)  # type: ignore[arg-type]
+        calls["n"] += self.training
+        return (loss * math.nan if calls["n"] == 6 and self.training else loss), info
+
+    monkeypatch.setattr(TinyPolicy, "forward", poisoned)
+    run = tmp_path / "run"
+    with pytest.raises(TrainingDivergedError, match="NaN/Inf at step 6") as info:
+        Trainer(tiny_config(steps=10, checkpoint_every=4), [data], run, progress=False).fit()
+    assert "\n" not in str(info.value) and "step 4" in str(info.value)
+    assert info.value.exit_code != 0
+    assert ckpt.read_meta(run / "checkpoints" / "last").step == 4
+    assert all(torch.isfinite(t).all() for t in _weights(run).values())
+
+
+def test_validation_best_checkpoint_and_tensorboard(tmp_path: Path) -> None:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    data = make_dataset(tmp_path, "locoman_unimanual_left", episodes=4, length=8)
+    run = tmp_path / "run"
+    result = Trainer(tiny_config(steps=8, eval_every=2), [data], run, progress=False).fit()
+    assert sorted(result.val_losses) == [2, 4, 6, 8]
+    assert result.best_val_loss == min(result.val_losses.values())
+    best = ckpt.read_meta(run / "checkpoints" / "best")
+    assert best.val_loss == result.best_val_loss
+    assert not (run / "checkpoints" / "best" / ckpt.OPTIMIZER_FILE).exists()
+    events = EventAccumulator(str(run / "tensorboard"))
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    expected = {"val/loss", "train/loss", "train/lr", "train/samples_per_s"}
+    assert expected | {f"train/loss/locoman_unimanual_left/{m}" for m in ("body", "eef", "gripper")} <= tags
+
+
+def test_co_training_on_human_and_robot_data(tmp_path: Path) -> None:
+    human = make_dataset(tmp_path, "human_bimanual", episodes=3, length=8)
+    robot = make_dataset(tmp_path, "locoman_bimanual", episodes=3, length=8, seed=1)
+    run = tmp_path / "run"
+    Trainer(tiny_config(steps=6, embodiments=None), [human, robot], run, progress=False).fit()
+    meta = ckpt.read_meta(run / "checkpoints" / "last")
+    assert sorted(meta.embodiments) == ["human_bimanual", "locoman_bimanual"]
+    assert sorted(meta.statistics["embodiments"]) == ["human_bimanual", "locoman_bimanual"]
+    policy, _ = ckpt.load_policy(run / "checkpoints" / "last")
+    assert sorted(policy.tokenizers) == ["human_bimanual", "locoman_bimanual"]
+
+
+def test_body_selectors_pick_the_embodiments_present(tmp_path: Path) -> None:
+    from human2locoman.embodiments import default_registry
+
+    human = make_dataset(tmp_path, "human_unimanual_right", episodes=1, length=4)
+    robot = make_dataset(tmp_path, "locoman_bimanual", episodes=1, length=4)
+    registry = default_registry()
+    assert select_embodiments(["human"], [human, robot], registry) == ["human_unimanual_right"]
+    assert select_embodiments(["locoman", "human_bimanual"], [robot], registry) == [
+        "human_bimanual",
+        "locoman_bimanual",
+    ]
+    assert select_embodiments(None, [robot], registry) is None
+    with pytest.raises(Exception, match="unknown selector 'robot'"):
+        select_embodiments(["robot"], [robot], registry)
