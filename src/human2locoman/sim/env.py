@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from human2locoman.control.config import RobotConfig
 from human2locoman.data.episode import eef_to_body
 from human2locoman.data.schema import OTHER_BY_BODY, OTHER_DIMS, PROPRIO_DIMS
 from human2locoman.embodiments import Embodiment, default_registry
@@ -63,7 +64,8 @@ class Agent(Protocol):
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """One simulated embodiment in one mode, its rates, images and task objects."""
+    """One simulated embodiment in one mode, its rates, images, task objects and body settings
+    (``human`` for the demonstrator, ``robot`` for LocoMan and its controller)."""
 
     embodiment: Body = "human"
     mode: Mode = "bimanual"
@@ -73,6 +75,7 @@ class EnvConfig:
     objects: tuple[ObjectSpec, ...] = ()
     max_episode_steps: int | None = None
     human: HumanConfig = field(default_factory=HumanConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
 
     def __post_init__(self) -> None:
         if self.embodiment not in ("human", "locoman"):
@@ -200,7 +203,7 @@ class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
             return HumanDemonstrator(self.model, self.data, self.config.human)
         from human2locoman.sim.robot import LocoManRobot
 
-        return LocoManRobot(self.model, self.data)
+        return LocoManRobot(self.model, self.data, self.config.robot)
 
     def _observation_space(self) -> spaces.Dict:
         render = self.config.render

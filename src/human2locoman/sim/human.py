@@ -26,7 +26,7 @@ NUM_LANDMARKS = 25
 FINGER_CLOSURE: dict[str, tuple[float, float]] = {"index_curl": (0.0, 1.8), "thumb_flex": (1.0, 0.1)}
 """Joint angle (rad) of each actuated finger at closure 0 (open) and 1 (tips touching)."""
 CLOSURE_SAMPLES = 41
-TORSO_OFFSET = np.array([-0.08, 0.0, -0.35])
+TORSO_OFFSET = np.array([-0.08, 0.0, -0.3])
 """Torso (visual only) relative to the head, in the head's level frame."""
 
 

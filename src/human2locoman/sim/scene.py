@@ -30,7 +30,7 @@ THIRD_PERSON_CAMERA = "third_person"
 SIZE_COUNT: dict[str, int] = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2}
 
 THIRD_PERSON_VIEW: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
-    "human": ((1.45, -1.15, 1.75), (0.4, 0.0, 0.9)),
+    "human": ((1.5, -1.2, 1.95), (0.35, 0.0, 1.05)),
     "locoman": ((1.1, -0.95, 0.75), (0.2, 0.0, 0.25)),
 }
 """Per body: (camera position, point it looks at), world frame."""

@@ -56,18 +56,16 @@
       <camera name="main_right" pos="0.04 -0.03 0" xyaxes="0 -1 0 0 0 1" fovy="104.8"/>
       <site name="head_site" pos="0 0 0" size="0.01" group="5"/>
     </body>
-    <body name="torso" mocap="true" pos="-0.08 0 1.2">
+    <body name="torso" mocap="true" pos="-0.08 0 1.25">
       <geom name="neck" class="human_body" size="0.04" fromto="0 0 0.22 0 0 0.12" rgba="0.87 0.68 0.56 1"/>
       <geom name="chest" class="human_body" size="0.13" fromto="0 -0.09 0 0 0.09 0"/>
       <geom name="belly" class="human_body" size="0.12" fromto="0 0 -0.05 0 0 -0.35"/>
-      <geom name="right_upper_arm" class="human_body" size="0.04" fromto="0 -0.22 0.05 0 -0.24 -0.2"/>
-      <geom name="left_upper_arm" class="human_body" size="0.04" fromto="0 0.22 0.05 0 0.24 -0.2"/>
     </body>
     <body name="right_wrist_target" mocap="true" pos="0.3 0.2 1.1"/>
     <body name="right_hand" pos="0.3 0.2 1.1" childclass="hand" gravcomp="1">
       <freejoint name="right_hand_free"/>
       <site name="right_wrist" pos="0 0 0"/>
-      <geom name="right_forearm" class="skin_visual" type="capsule" size="0.026" fromto="-0.24 0 0 -0.025 0 0"/>
+      <geom name="right_forearm" class="skin_visual" type="capsule" size="0.026" fromto="-0.28 0 0 -0.025 0 0"/>
       <geom name="right_palm" type="box" size="0.045 0.04 0.013" pos="0.05 0 0"/>
       <geom name="right_palm_heel" class="skin_visual" type="capsule" size="0.016" fromto="0.01 -0.03 -0.002 0.01 0.03 -0.002"/>
       <geom name="right_middle_proximal" class="skin_visual" type="capsule" size="0.0085" fromto="0.095 0.01 0 0.131 0.01 -0.01"/>
@@ -123,7 +121,7 @@
     <body name="left_hand" pos="0.3 -0.2 1.1" childclass="hand" gravcomp="1">
       <freejoint name="left_hand_free"/>
       <site name="left_wrist" pos="0 0 0"/>
-      <geom name="left_forearm" class="skin_visual" type="capsule" size="0.026" fromto="-0.24 0 0 -0.025 0 0"/>
+      <geom name="left_forearm" class="skin_visual" type="capsule" size="0.026" fromto="-0.28 0 0 -0.025 0 0"/>
       <geom name="left_palm" type="box" size="0.045 0.04 0.013" pos="0.05 0 0"/>
       <geom name="left_palm_heel" class="skin_visual" type="capsule" size="0.016" fromto="0.01 0.03 -0.002 0.01 -0.03 -0.002"/>
       <geom name="left_middle_proximal" class="skin_visual" type="capsule" size="0.0085" fromto="0.095 -0.01 0 0.131 -0.01 -0.01"/>

@@ -1,0 +1,215 @@
+"""``h2l sim view``: look at an embodiment doing a scripted motion, live or as files.
+
+With a display (``DISPLAY`` set) and no ``--out`` it opens the MuJoCo passive viewer; otherwise it writes
+``DIR/view_<body>_<mode>.mp4`` (third-person) and ``DIR/view_<body>_<mode>_cameras.png`` (every camera
+at a few moments). Motions: the human reaches for a cube on a table, pinches it, lifts, carries and
+releases it with each active hand; the robot makes its mode transition from standing (unimanual modes)
+and then sweeps its torso and end effectors while opening and closing its grippers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from human2locoman import geometry
+from human2locoman.errors import ConfigError
+
+LOG = logging.getLogger(__name__)
+MODES = ("unimanual-right", "unimanual-left", "bimanual")
+SHEET_SAMPLES = 4
+CUBE_HALF = 0.02
+Motion = Callable[[float], np.ndarray]
+
+
+def register(subparsers: Any) -> None:
+    """Add ``sim view``."""
+    sim = subparsers.add_parser("sim", help="the MuJoCo simulation")
+    commands = sim.add_subparsers(dest="sim_command", metavar="COMMAND", required=True)
+    view = commands.add_parser("view", help="watch an embodiment (viewer, or mp4 + camera contact sheet)")
+    view.add_argument("--embodiment", choices=("locoman", "human"), default="locoman")
+    view.add_argument("--mode", choices=MODES, default="unimanual-right")
+    view.add_argument("--seconds", type=float, default=6.0, help="length of the scripted motion")
+    view.add_argument("--out", type=Path, default=None, help="write files here instead of opening the viewer")
+    view.add_argument("--preset", choices=("quick", "full"), default="quick", help="image sizes and effects")
+    view.add_argument("--seed", type=int, default=0, help="reset randomisation")
+    view.set_defaults(func=view_command)
+
+
+def view_command(args: argparse.Namespace) -> int:
+    if not (np.isfinite(args.seconds) and args.seconds > 0):
+        raise ConfigError(f"--seconds must be positive, got {args.seconds}")
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise ConfigError(f"--out {args.out}: exists and is not a directory")
+    logging.getLogger("OpenGL").setLevel(logging.WARNING)  # PyOpenGL logs its optional accelerator at INFO
+    from human2locoman.sim.env import EnvConfig, H2LEnv
+
+    make = EnvConfig.full if args.preset == "full" else EnvConfig.quick
+    objects = human_objects(args.mode) if args.embodiment == "human" else ()
+    env = H2LEnv(make(args.embodiment, args.mode, objects=objects))
+    try:
+        env.reset(seed=args.seed)
+        motion = human_motion(env, args.seconds) if args.embodiment == "human" else robot_motion(env)
+        if args.out is None and os.environ.get("DISPLAY"):
+            run_viewer(env, motion, args.seconds)
+        else:
+            out = args.out or Path("h2l_sim_view")
+            video, sheet = record(env, motion, args.seconds, out, f"view_{args.embodiment}_{args.mode}")
+            LOG.info("wrote %s", video)
+            LOG.info("wrote %s", sheet)
+    finally:
+        env.close()
+    return 0
+
+
+def human_objects(mode: str) -> tuple[Any, ...]:
+    """A table in front of the human and one small cube per active hand."""
+    from human2locoman.sim.scene import ObjectSpec
+
+    table = ObjectSpec("table", "box", (0.3, 0.45, 0.375), (0.6, 0.0, 0.375), fixed=True, rgba=(0.55, 0.4, 0.3, 1))
+    cubes = {
+        "right": ObjectSpec("cube_right", "box", (CUBE_HALF,) * 3, (0.45, -0.15, 0.77), mass=0.05),
+        "left": ObjectSpec(
+            "cube_left", "box", (CUBE_HALF,) * 3, (0.45, 0.15, 0.77), mass=0.05, rgba=(0.2, 0.4, 0.8, 1)
+        ),
+    }
+    hands = ("right", "left") if mode == "bimanual" else (mode.removeprefix("unimanual-"),)
+    return (table, *(cubes[hand] for hand in hands))
+
+
+def human_motion(env: Any, seconds: float) -> Motion:
+    """Reach, pinch, lift, carry and release each cube; the head looks down a little meanwhile."""
+    from human2locoman.sim.scene import object_body_name
+
+    human = env.agent
+    to_unified = geometry.pose_inverse(human.frame.origin)
+    rest = env.default_command()
+    keys = [rest.copy() for _ in range(7)]
+    for hand in env.active_arms:
+        arm = ("right", "left").index(hand)
+        cube = geometry.transform_points(to_unified, env.data.body(object_body_name(f"cube_{hand}")).xpos[None])[0]
+        grasp = cube - human.pinch_point(hand, 2 * CUBE_HALF)
+        lift = np.array([0.0, 0.0, 0.12])
+        carry = np.array([0.05, 0.08 if hand == "right" else -0.08, 0.12])
+        wrists = [
+            grasp + lift,
+            grasp,
+            grasp,
+            grasp + lift,
+            grasp + carry,
+            grasp + carry,
+            rest[6 + 6 * arm : 9 + 6 * arm],
+        ]
+        grips = [1.8, 1.8, 0.01, 0.01, 0.01, 1.8, 1.8]
+        for key, wrist, grip in zip(keys, wrists, grips, strict=True):
+            key[6 + 6 * arm : 12 + 6 * arm] = [*wrist, 0.0, 0.0, 0.0]
+            key[18 + arm] = grip
+    for key in keys[1:6]:
+        key[4] += 0.15
+    return keyframe_motion([rest, *keys], seconds)
+
+
+def robot_motion(env: Any) -> Motion:
+    """Unimanual: stand on four legs and shift onto three (the scripted transition), then sweep."""
+    if env.config.mode != "bimanual":
+        env.agent.reset("stance")
+        env.agent.transition(env.config.mode)
+    return RobotSweep(env.agent, env.config.mode, env.active_arms)
+
+
+class RobotSweep:
+    """After any transition: torso roll/pitch/yaw and active end-effector circles around the nominal
+    command, grippers opening and closing; amplitudes ease in over the first second."""
+
+    def __init__(self, robot: Any, mode: str, active_arms: tuple[str, ...]) -> None:
+        self.robot = robot
+        self.mode = mode
+        self.arms = [arm for arm, hand in enumerate(("right", "left")) if hand in active_arms]
+        self._start: float | None = None
+
+    def __call__(self, t: float) -> np.ndarray:
+        command = np.asarray(self.robot.default_command(), dtype=np.float64).copy()
+        if self.robot.in_transition:
+            return command
+        if self._start is None:
+            self._start = t
+        u = t - self._start
+        ease = min(1.0, u)
+        if self.mode != "bimanual":
+            command[3:6] += ease * np.array([0.1 * np.sin(1.3 * u), 0.08 * np.sin(0.9 * u), 0.15 * np.sin(0.7 * u)])
+        for arm in self.arms:
+            circle = np.array([np.sin(2.0 * u), np.cos(2.0 * u) - 1.0, np.sin(u)])
+            command[6 + 6 * arm : 9 + 6 * arm] += ease * 0.03 * circle
+            command[18 + arm] = 0.9 - 0.85 * np.cos(1.5 * u)
+        return command
+
+
+def keyframe_motion(keys: list[np.ndarray], seconds: float) -> Motion:
+    """Evenly timed keyframe commands over ``seconds``, eased; poses blend by lerp (xyz) and slerp (rpy)."""
+
+    def command(t: float) -> np.ndarray:
+        position = np.clip(t / seconds, 0.0, 1.0) * (len(keys) - 1)
+        index = min(int(position), len(keys) - 2)
+        s = position - index
+        return blend_commands(keys[index], keys[index + 1], s * s * (3.0 - 2.0 * s))
+
+    return command
+
+
+def blend_commands(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
+    """``(20,)`` between commands ``a`` (s = 0) and ``b`` (s = 1)."""
+    out = a + s * (b - a)
+    for start in (0, 6, 12):
+        rotations = geometry.slerp(
+            geometry.rpy_to_quat(a[start + 3 : start + 6]), geometry.rpy_to_quat(b[start + 3 : start + 6]), s
+        )
+        out[start + 3 : start + 6] = geometry.quat_to_rpy(rotations)
+    return out
+
+
+def record(env: Any, motion: Motion, seconds: float, out: Path, stem: str) -> tuple[Path, Path]:
+    """Run ``motion``; write the third-person mp4 and the contact sheet of every camera."""
+    from human2locoman.sim.cameras import WRIST_CAMERAS
+    from human2locoman.sim.video import Mp4Writer, contact_sheet, write_png
+
+    steps = max(1, round(seconds * env.config.fps))
+    sample_at = set(np.linspace(0, steps - 1, min(SHEET_SAMPLES, steps)).round().astype(int).tolist())
+    wrists = [arm for arm, camera in WRIST_CAMERAS.items() if camera in env.cameras.camera_names()]
+    rows: dict[str, list[np.ndarray]] = {"main": [], **{f"{arm}_wrist": [] for arm in wrists}, "third_person": []}
+    captions = []
+    with Mp4Writer(out / f"{stem}.mp4", env.config.fps) as video:
+        for k in range(steps):
+            env.step(motion(k / env.config.fps))
+            frame = env.render()
+            video.append(frame)
+            if k in sample_at:
+                rows["main"].append(env.cameras.main(env.data))
+                for arm in wrists:
+                    rows[f"{arm}_wrist"].append(env.cameras.wrist(env.data, arm))
+                rows["third_person"].append(frame)
+                captions.append(f"t={k / env.config.fps:.1f}s")
+    sheet = write_png(out / f"{stem}_cameras.png", contact_sheet(rows, captions))
+    return video.path, sheet
+
+
+def run_viewer(env: Any, motion: Motion, seconds: float) -> None:
+    """The passive MuJoCo viewer, in real time, looping the motion until the window closes."""
+    import mujoco.viewer
+
+    with mujoco.viewer.launch_passive(env.model, env.data) as viewer:
+        start = time.monotonic()
+        steps = 0
+        while viewer.is_running():
+            env.step(motion((steps / env.config.fps) % seconds))
+            steps += 1
+            viewer.sync()
+            ahead = start + steps / env.config.fps - time.monotonic()
+            if ahead > 0:
+                time.sleep(ahead)

@@ -1,0 +1,53 @@
+"""``h2l sim view --out`` writes an mp4 of the scripted motion and a PNG contact sheet of every camera."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from pathlib import Path
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+
+from human2locoman.cli import main
+from human2locoman.sim.video import contact_sheet, write_mp4
+
+
+@pytest.mark.parametrize(("body", "mode"), [("human", "bimanual"), ("locoman", "unimanual-left")])
+def test_view_writes_video_and_contact_sheet(tmp_path: Path, body: str, mode: str) -> None:
+    if body == "locoman":
+        pytest.importorskip("human2locoman.sim.robot", exc_type=ImportError)
+    out = tmp_path / "view"
+    assert main(["sim", "view", "--embodiment", body, "--mode", mode, "--seconds", "1", "--out", str(out)]) == 0
+    video = out / f"view_{body}_{mode}.mp4"
+    sheet = out / f"view_{body}_{mode}_cameras.png"
+    frames = imageio.mimread(str(video))
+    assert len(frames) == 30, "1 s at 30 Hz"
+    assert not np.array_equal(frames[0], frames[-1]), "the scripted motion does not move"
+    image = imageio.imread(str(sheet))
+    rows = 2 if body == "human" else 4  # main + third person, and the two wrist cameras of the robot
+    assert image.shape[0] > rows * 100 and image.shape[1] >= 4 * 320
+
+
+def test_view_rejects_bad_options(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["sim", "view", "--embodiment", "human", "--seconds", "0", "--out", str(tmp_path)]) == 2
+    assert "--seconds" in capsys.readouterr().err
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["sim", "view", "--embodiment", "human", "--out", str(blocker)]) == 2
+    assert "not a directory" in capsys.readouterr().err
+
+
+def test_contact_sheet_tiles_rows_and_mp4_pads_odd_sizes(tmp_path: Path) -> None:
+    red = np.zeros((10, 20, 3), np.uint8)
+    red[..., 0] = 255
+    sheet = contact_sheet({"a": [red, red], "b": [red[:, :8]]}, captions=["t0", "t1"])
+    assert sheet.shape == (2 * (14 + 10), 40, 3)
+    assert sheet[14:24, :40, 0].min() == 255, "row a: two tiles under its label"
+    assert sheet[38:48, :8, 0].min() == 255 and sheet[38:48, 8:].max() < 255, "row b: one narrow tile, padded"
+    video = write_mp4(tmp_path / "odd.mp4", [red[:9, :15]] * 3, fps=10)
+    frames = imageio.mimread(str(video))
+    assert len(frames) == 3 and frames[0].shape == (10, 16, 3)
