@@ -1,0 +1,1 @@
+"""MXT: the Modularized Cross-embodiment Transformer (paper Sec. III-C, appendix tables)."""

@@ -1,0 +1,1 @@
+"""MXT-Agg: the paper's ablation of MXT with aggregated tokenizers and one detokenizer."""

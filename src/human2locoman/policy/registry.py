@@ -1,0 +1,78 @@
+"""The policy registry: a name -> (config class, model class).
+
+A new policy is one config file, one model file (decorated with :func:`register_policy`) and one line
+in ``BUILTIN_MODULES`` so that its module is imported when its name is asked for.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, TypeVar
+
+from human2locoman.embodiments import Embodiment
+from human2locoman.errors import ConfigError
+from human2locoman.policy.base import Policy, PolicyConfig
+
+BUILTIN_MODULES: dict[str, str] = {
+    "mxt": "human2locoman.policy.mxt.model",
+    "mxt_agg": "human2locoman.policy.mxt_agg.model",
+    "hpt": "human2locoman.policy.hpt.model",
+    "hit": "human2locoman.policy.hit.model",
+}
+
+_REGISTRY: dict[str, tuple[type[PolicyConfig], type[Policy]]] = {}
+PolicyType = TypeVar("PolicyType", bound=type[Policy])
+
+
+def register_policy(name: str) -> Callable[[PolicyType], PolicyType]:
+    """Class decorator: ``@register_policy("mxt")`` on a Policy subclass (its ``config_class`` is used)."""
+
+    def decorate(model_class: PolicyType) -> PolicyType:
+        if name in _REGISTRY and _REGISTRY[name][1] is not model_class:
+            raise ConfigError(f"policy '{name}' is registered twice")
+        _REGISTRY[name] = (model_class.config_class, model_class)
+        return model_class
+
+    return decorate
+
+
+def available_policies() -> list[str]:
+    """Names of all known policies."""
+    return sorted(set(BUILTIN_MODULES) | set(_REGISTRY))
+
+
+def policy_classes(name: str) -> tuple[type[PolicyConfig], type[Policy]]:
+    """``(config class, model class)`` of a policy name."""
+    if name not in _REGISTRY and name in BUILTIN_MODULES:
+        importlib.import_module(BUILTIN_MODULES[name])
+    if name not in _REGISTRY:
+        raise ConfigError(f"unknown policy '{name}' (known: {', '.join(available_policies())})")
+    return _REGISTRY[name]
+
+
+def make_config(name: str, config: Mapping[str, Any] | PolicyConfig | None = None) -> PolicyConfig:
+    """The policy's config from a mapping (validated) or an instance of its config class."""
+    config_class, _ = policy_classes(name)
+    if config is None:
+        return config_class()
+    if isinstance(config, PolicyConfig):
+        if not isinstance(config, config_class):
+            raise ConfigError(f"policy '{name}' expects a {config_class.__name__}, got {type(config).__name__}")
+        return config
+    return config_class.from_dict(config)
+
+
+def build_policy(
+    name: str,
+    config: Mapping[str, Any] | PolicyConfig | None = None,
+    *,
+    embodiments: Sequence[Embodiment],
+    image_sizes: Mapping[str, tuple[int, int]],
+    chunk_size: int,
+) -> Policy:
+    """Build a fresh policy for the given embodiments, training image sizes ``{view: (H, W)}`` and chunk h."""
+    _, model_class = policy_classes(name)
+    return model_class(
+        make_config(name, config), embodiments=embodiments, image_sizes=image_sizes, chunk_size=chunk_size
+    )
