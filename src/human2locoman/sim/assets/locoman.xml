@@ -10,6 +10,9 @@
   * Robot geoms collide with the world and with each other; contacts of adjacent links and of the folded
     manipulator with its own leg are excluded below.
   * Names: legs FR, FL, RR, RL; manipulators right (on FR) and left (on FL).
+  * Gripper: a fixed pad and a pad on a jaw hinged at the palm (0.01 closed .. 1.8 rad open); the moving
+    pad is tilted so that it is parallel to the fixed pad at 0.5 rad, when the jaws are 3 cm apart, and
+    its tip meets the fixed pad when closed. The site <arm>_eef is the centre of a 3 cm grasp.
 -->
 <mujoco model="locoman">
   <compiler angle="radian" autolimits="true"/>
@@ -118,12 +121,14 @@
                     <geom name="right_palm" class="collision" type="box" size="0.016 0.014 0.006" pos="0 0 -0.006"/>
                     <geom class="visual" type="box" size="0.016 0.014 0.006" pos="0 0 -0.006"/>
                     <geom name="right_fixed_pad" class="pad" size="0.004 0.012 0.025" pos="0.006 0 -0.042"/>
-                    <site name="right_eef" pos="0 0 -0.042"/>
+                    <site name="right_eef" pos="-0.013 0 -0.05"/>
                     <camera name="right_wrist" pos="-0.03 0 0.01" euler="0 -0.35 0" fovy="80"/>
-                    <body name="right_jaw" pos="-0.012 0 -0.012">
-                      <inertial pos="0.006 0 -0.03" mass="0.008" diaginertia="2e-6 2e-6 5e-7"/>
+                    <body name="right_jaw" pos="-0.006 0 -0.012">
+                      <inertial pos="-0.003 0 -0.03" mass="0.008" diaginertia="2e-6 2e-6 5e-7"/>
                       <joint name="right_gripper_joint" class="gripper"/>
-                      <geom name="right_moving_pad" class="pad" size="0.004 0.012 0.025" pos="0.006 0 -0.03"/>
+                      <geom class="visual" type="capsule" size="0.003" fromto="0 0 0 -0.0046 0 -0.0458"/>
+                      <geom name="right_moving_pad" class="pad" size="0.004 0.012 0.015" pos="-0.0046 0 -0.0458"
+                            euler="0 -0.5 0"/>
                     </body>
                   </body>
                 </body>
@@ -170,12 +175,14 @@
                     <geom name="left_palm" class="collision" type="box" size="0.016 0.014 0.006" pos="0 0 -0.006"/>
                     <geom class="visual" type="box" size="0.016 0.014 0.006" pos="0 0 -0.006"/>
                     <geom name="left_fixed_pad" class="pad" size="0.004 0.012 0.025" pos="0.006 0 -0.042"/>
-                    <site name="left_eef" pos="0 0 -0.042"/>
+                    <site name="left_eef" pos="-0.013 0 -0.05"/>
                     <camera name="left_wrist" pos="-0.03 0 0.01" euler="0 -0.35 0" fovy="80"/>
-                    <body name="left_jaw" pos="-0.012 0 -0.012">
-                      <inertial pos="0.006 0 -0.03" mass="0.008" diaginertia="2e-6 2e-6 5e-7"/>
+                    <body name="left_jaw" pos="-0.006 0 -0.012">
+                      <inertial pos="-0.003 0 -0.03" mass="0.008" diaginertia="2e-6 2e-6 5e-7"/>
                       <joint name="left_gripper_joint" class="gripper"/>
-                      <geom name="left_moving_pad" class="pad" size="0.004 0.012 0.025" pos="0.006 0 -0.03"/>
+                      <geom class="visual" type="capsule" size="0.003" fromto="0 0 0 -0.0046 0 -0.0458"/>
+                      <geom name="left_moving_pad" class="pad" size="0.004 0.012 0.015" pos="-0.0046 0 -0.0458"
+                            euler="0 -0.5 0"/>
                     </body>
                   </body>
                 </body>
