@@ -30,6 +30,7 @@ COMMAND_DIM = 20
 BODY = slice(0, 6)
 EEF: dict[Hand, slice] = {"right": slice(6, 12), "left": slice(12, 18)}
 GRIPPER: dict[Hand, int] = {"right": 18, "left": 19}
+_POSE_BLOCKS: dict[str, slice] = {"body": BODY, "right": EEF["right"], "left": EEF["left"]}
 
 
 def active_hands(mode: Mode) -> tuple[Hand, ...]:
@@ -95,16 +96,23 @@ def scaled_relative_rotation(r_reset: np.ndarray, r_now: np.ndarray, scale: floa
     return geometry.axis_angle_to_matrix(scale * geometry.matrix_to_axis_angle(relative))
 
 
-def apply_deadband(previous: np.ndarray, target: np.ndarray, meters: float, radians: float) -> np.ndarray:
-    """A pose ``(6,)`` xyz+rpy: each of position and rotation keeps its previous value unless it moved more
-    than its band."""
-    out = previous.copy()
-    if np.linalg.norm(target[:3] - previous[:3]) > meters:
-        out[:3] = target[:3]
-    angle = geometry.rotation_angle(geometry.rpy_to_matrix(previous[3:]), geometry.rpy_to_matrix(target[3:]))
-    if angle > radians:
-        out[3:] = target[3:]
-    return out
+@dataclass
+class Pose:
+    """A position ``(3,)`` and rotation ``(3, 3)``, the form eq. (1) works in."""
+
+    position: np.ndarray
+    rotation: np.ndarray
+
+    @classmethod
+    def from_xyzrpy(cls, xyzrpy: np.ndarray) -> Pose:
+        return cls(np.array(xyzrpy[:3], dtype=np.float64), geometry.rpy_to_matrix(xyzrpy[3:6]))
+
+
+def apply_deadband(previous: Pose, target: Pose, meters: float, radians: float) -> Pose:
+    """Position and rotation each keep their previous value unless they moved more than their band."""
+    moved = np.linalg.norm(target.position - previous.position) > meters
+    turned = geometry.rotation_angle(previous.rotation, target.rotation) > radians
+    return Pose(target.position if moved else previous.position, target.rotation if turned else previous.rotation)
 
 
 class MotionMapper(Protocol):
@@ -121,54 +129,59 @@ class RobotMapper:
     def __init__(self, mode: Mode, config: MappingConfig | None = None) -> None:
         self.mode = check_mode(mode)
         self.config = config or MappingConfig()
-        self._p0 = np.zeros(COMMAND_DIM)
         self._reset_frame: XRFrame | None = None
-        self._previous = np.zeros(COMMAND_DIM)
+        self._p0: dict[str, Pose] = {}
+        self._poses: dict[str, Pose] = {}
+        self._command = np.zeros(COMMAND_DIM)
 
     def reset(self, reset_command: np.ndarray, frame: XRFrame) -> np.ndarray:
         """Start an episode from the robot's reset pose ``p0 (20,)`` and the operator's current posture."""
         p0 = np.asarray(reset_command, dtype=np.float64)
         if p0.shape != (COMMAND_DIM,) or not np.all(np.isfinite(p0)):
             raise ConfigError(f"reset command must be {COMMAND_DIM} finite values, got shape {p0.shape}")
-        self._p0 = p0.copy()
         self._reset_frame = frame
-        self._previous = p0.copy()
-        return self._previous.copy()
+        self._p0 = {name: Pose.from_xyzrpy(p0[block]) for name, block in _POSE_BLOCKS.items()}
+        self._poses = dict(self._p0)
+        self._command = p0.copy()
+        return self._command.copy()
 
-    def _follow(self, p0_pose: np.ndarray, reset: np.ndarray, now: np.ndarray, t_scale: float, r_scale: float):
-        """Eq. (1) for one pose: reset target ``(6,)`` xyz+rpy, operator poses ``(4, 4)`` -> ``(6,)``."""
-        position = p0_pose[:3] + t_scale * (now[:3, 3] - reset[:3, 3])
-        rotation = geometry.rpy_to_matrix(p0_pose[3:]) @ scaled_relative_rotation(reset[:3, :3], now[:3, :3], r_scale)
-        return np.concatenate([position, geometry.matrix_to_rpy(rotation)])
+    def _follow(self, name: str, reset: np.ndarray, now: np.ndarray, t_scale: float, r_scale: float) -> Pose:
+        """Eq. (1) for one pose block: operator poses at reset and now ``(4, 4)`` -> the target."""
+        p0 = self._p0[name]
+        position = p0.position + t_scale * (now[:3, 3] - reset[:3, 3])
+        rotation = p0.rotation @ scaled_relative_rotation(reset[:3, :3], now[:3, :3], r_scale)
+        return Pose(position, rotation)
+
+    def _update(self, name: str, target: Pose, meters: float, radians: float) -> None:
+        pose = apply_deadband(self._poses[name], target, meters, radians)
+        if pose.rotation is not self._poses[name].rotation:
+            self._command[_POSE_BLOCKS[name]][3:] = geometry.matrix_to_rpy(pose.rotation)
+        self._command[_POSE_BLOCKS[name]][:3] = pose.position
+        self._poses[name] = pose
 
     def __call__(self, frame: XRFrame) -> np.ndarray:
         """The ``(20,)`` command for ``frame``."""
         if self._reset_frame is None:
             raise RuntimeError("RobotMapper.reset must be called before mapping frames")
-        cfg, reset, out = self.config, self._reset_frame, self._previous.copy()
+        cfg, reset = self.config, self._reset_frame
         if self.mode != "bimanual":
-            body = self._follow(
-                self._p0[BODY], reset.head, frame.head, cfg.torso_translation_scale, cfg.torso_rotation_scale
-            )
+            body = self._follow("body", reset.head, frame.head, cfg.torso_translation_scale, cfg.torso_rotation_scale)
+            rpy = geometry.matrix_to_rpy(body.rotation)
             limits = np.asarray(cfg.torso_rpy_limits)
-            body[3:] = np.clip(body[3:], -limits, limits)
-            out[BODY] = apply_deadband(out[BODY], body, cfg.body_deadband_m, cfg.body_deadband_rad)
+            if np.any(np.abs(rpy) > limits):
+                body.rotation = geometry.rpy_to_matrix(np.clip(rpy, -limits, limits))
+            self._update("body", body, cfg.body_deadband_m, cfg.body_deadband_rad)
         for hand in active_hands(self.mode):
             if not frame.tracked(hand):
                 continue
             eef = self._follow(
-                self._p0[EEF[hand]],
-                reset.wrist(hand),
-                frame.wrist(hand),
-                cfg.eef_translation_scale,
-                cfg.eef_rotation_scale,
+                hand, reset.wrist(hand), frame.wrist(hand), cfg.eef_translation_scale, cfg.eef_rotation_scale
             )
-            out[EEF[hand]] = apply_deadband(out[EEF[hand]], eef, cfg.eef_deadband_m, cfg.eef_deadband_rad)
+            self._update(hand, eef, cfg.eef_deadband_m, cfg.eef_deadband_rad)
             angle = cfg.gripper_angle(frame.pinch_distance(hand))
-            if abs(angle - out[GRIPPER[hand]]) > cfg.gripper_deadband_rad:
-                out[GRIPPER[hand]] = angle
-        self._previous = out
-        return out.copy()
+            if abs(angle - self._command[GRIPPER[hand]]) > cfg.gripper_deadband_rad:
+                self._command[GRIPPER[hand]] = angle
+        return self._command.copy()
 
 
 class HumanMapper:

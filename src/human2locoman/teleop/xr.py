@@ -38,6 +38,8 @@ FINGER_TIPS = {"thumb": 4, "index": 9, "middle": 14, "ring": 19, "little": 24}
 YUP_TO_ZUP = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 _YUP_TO_ZUP_POSE = geometry.make_pose(YUP_TO_ZUP, np.zeros(3))
 _ZUP_TO_YUP_POSE = geometry.pose_inverse(_YUP_TO_ZUP_POSE)
+_BOTTOM_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+_EYE3 = np.eye(3)
 
 
 def yup_pose_to_zup(pose: np.ndarray) -> np.ndarray:
@@ -60,9 +62,20 @@ def zup_points_to_yup(points: np.ndarray) -> np.ndarray:
     return np.asarray(points, dtype=np.float64) @ YUP_TO_ZUP
 
 
-def is_tracked_pose(pose: np.ndarray) -> bool:
-    """True when ``pose (4, 4)`` is a finite rigid transform (devices send zeros or NaN for a lost hand)."""
-    return geometry.is_pose(pose, atol=1e-3)
+def is_tracked_pose(pose: np.ndarray, atol: float = 1e-3) -> bool:
+    """True when ``pose (4, 4)`` is a finite rigid transform (devices send zeros or NaN for a lost hand).
+
+    Same test as ``geometry.is_pose`` for one pose, written for speed: it runs several times per frame.
+    """
+    m = np.asarray(pose, dtype=np.float64)
+    if m.shape != (4, 4) or not np.isfinite(m).all():
+        return False
+    r = m[:3, :3]
+    (a, b, c), (d, e, f), (g, h, i) = r.tolist()
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    return bool(
+        np.abs(m[3] - _BOTTOM_ROW).max() <= atol and np.abs(r.T @ r - _EYE3).max() <= atol and abs(det - 1.0) <= atol
+    )
 
 
 @dataclass(frozen=True)

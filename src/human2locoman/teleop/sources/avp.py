@@ -155,6 +155,25 @@ def frame_to_hand_update(frame: XRFrame) -> Any:
     return update
 
 
+class HandUpdateDecoder:
+    """Serialized ``HandUpdate`` messages -> frames through a :class:`MessageGate` (bad ones counted, dropped)."""
+
+    def __init__(self, max_message_bytes: int = MAX_MESSAGE_BYTES) -> None:
+        self.gate = MessageGate("vision pro", max_message_bytes=max_message_bytes)
+        self._hands = HandHold()
+
+    def __call__(self, raw: bytes, arrival: float) -> XRFrame | None:
+        """The frame of ``raw`` stamped ``arrival`` (s), or None when it was dropped."""
+        return self.gate.admit(raw, partial(self._parse, arrival=arrival))
+
+    def _parse(self, raw: bytes | str, arrival: float) -> XRFrame:
+        try:
+            update = HandUpdate.FromString(raw)
+        except message.DecodeError as exc:
+            raise MessageError(f"vision pro: not a HandUpdate ({exc})") from None
+        return hand_update_to_frame(update, arrival, self._hands)
+
+
 class AVPSource:
     """:class:`XRSource` reading a Vision Pro (or a :class:`FakeVisionPro`) in a background thread.
 
@@ -174,8 +193,7 @@ class AVPSource:
         self._metadata = ((TOKEN_METADATA_KEY, token),) if token else None
         self._retry_s = retry_s
         self._clock = clock
-        self._gate = MessageGate("vision pro", max_message_bytes=MAX_MESSAGE_BYTES)
-        self._hands = HandHold()
+        self._decode = HandUpdateDecoder()
         self._latest = LatestFrame()
         self._closed = threading.Event()
         self._call: Any = None
@@ -184,7 +202,7 @@ class AVPSource:
 
     @property
     def stats(self) -> MessageStats:
-        return self._gate.stats
+        return self._decode.gate.stats
 
     def poll(self) -> XRFrame | None:
         return self._latest.take()
@@ -196,13 +214,6 @@ class AVPSource:
             call.cancel()
         self._thread.join(timeout=2.0)
 
-    def _parse(self, raw: bytes | str, arrival: float) -> XRFrame:
-        try:
-            update = HandUpdate.FromString(raw)
-        except message.DecodeError as exc:
-            raise MessageError(f"vision pro: not a HandUpdate ({exc})") from None
-        return hand_update_to_frame(update, arrival, self._hands)
-
     def _run(self) -> None:
         while not self._closed.is_set():
             with grpc.insecure_channel(self._target) as channel:
@@ -212,8 +223,7 @@ class AVPSource:
                 try:
                     self._call = stream(HandUpdate(), metadata=self._metadata)
                     for raw in self._call:
-                        arrival = self._clock()
-                        frame = self._gate.admit(raw, partial(self._parse, arrival=arrival))
+                        frame = self._decode(raw, self._clock())
                         if frame is not None:
                             self._latest.put(frame)
                 except grpc.RpcError as exc:
