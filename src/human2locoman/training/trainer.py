@@ -42,8 +42,9 @@ log = logging.getLogger(__name__)
 CHECKPOINT_DIR = "checkpoints"
 LAST = "last"
 BEST = "best"
-INJECTED_MODEL_KEYS = ("trunk_dropout", "channels_last")
-"""Policy config keys the trainer sets from its own config (``trunk_dropout``, ``channels_last``)."""
+INJECTED_MODEL_KEYS = ("trunk_dropout", "dropout", "channels_last")
+"""Policy config keys the trainer sets from its own ``trunk_dropout`` (``dropout`` where a policy has no
+``trunk_dropout``, as HIT) and ``channels_last``."""
 
 Batch = dict[str, dict[str, Tensor]]
 
@@ -130,11 +131,13 @@ def policy_config(config: TrainConfig) -> dict[str, Any]:
     values = dict(config.model.config)
     for key in INJECTED_MODEL_KEYS:
         if key in values:
-            raise ConfigError(f"model.config.{key}: set the top-level '{key}' instead")
+            top = "channels_last" if key == "channels_last" else "trunk_dropout"
+            raise ConfigError(f"model.config.{key}: set the top-level '{top}' instead")
     config_class, _ = policy_classes(config.model.name)
     known = {f.name for f in dataclasses.fields(config_class)}
-    if "trunk_dropout" in known:
-        values["trunk_dropout"] = config.trunk_dropout
+    dropout_key = "trunk_dropout" if "trunk_dropout" in known else "dropout"  # HIT: the stack is its trunk
+    if dropout_key in known:
+        values[dropout_key] = config.trunk_dropout
     if "channels_last" in known:
         values["channels_last"] = config.channels_last
     return values

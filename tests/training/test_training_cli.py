@@ -1,0 +1,118 @@
+"""``h2l train`` end to end on synthetic episodes: pretrain -> finetune with --init -> resume; clean errors."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import torch
+
+from human2locoman.cli import main
+from human2locoman.data.synthetic import write_dataset
+from human2locoman.training import checkpoint as ckpt
+
+SMOKE = ["--no-progress", "--set", "eval_every=2", "--set", "checkpoint_every=2", "--set", "batch_size=2"]
+
+
+@pytest.fixture(autouse=True)
+def one_thread() -> Iterator[None]:
+    previous = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(previous)
+
+
+@pytest.fixture(scope="module")
+def datasets(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    root = tmp_path_factory.mktemp("episodes")
+    dirs = {}
+    for name in ("human_unimanual_right", "locoman_unimanual_right"):
+        dirs[name] = root / name
+        write_dataset(dirs[name], name, 4, 8, image_size=(32, 64), seed=len(dirs))
+    return dirs
+
+
+def test_pretrain_finetune_resume(tmp_path: Path, datasets: dict[str, Path]) -> None:
+    both = [str(d) for d in datasets.values()]
+    pre = tmp_path / "pre"
+    assert (
+        main(["train", "--preset", "mxt-pretrain-smoke", "--data", *both, "--out", str(pre), "--steps", "2", *SMOKE])
+        == 0
+    )
+    pre_meta = ckpt.read_meta(pre / "checkpoints" / "last")
+    assert list(pre_meta.embodiments) == ["human_unimanual_right"]  # the pretraining stage keeps human data only
+    assert pre_meta.model_config["trunk_dropout"] == pytest.approx(0.4)
+
+    fine = tmp_path / "fine"
+    args = [
+        "train",
+        "--preset",
+        "mxt-finetune-smoke",
+        "--data",
+        *both,
+        "--out",
+        str(fine),
+        "--init",
+        str(pre / "checkpoints" / "last"),
+    ]
+    assert main([*args, "--steps", "2", *SMOKE]) == 0
+    meta = ckpt.read_meta(fine / "checkpoints" / "last")
+    assert list(meta.embodiments) == ["locoman_unimanual_right"] and meta.step == 2
+    assert meta.train_config["init"]["checkpoint"] == str(pre / "checkpoints" / "last")
+    assert (fine / "checkpoints" / "best" / ckpt.META_FILE).is_file()
+    assert any((fine / "tensorboard").iterdir())
+
+    assert main([*args, "--steps", "3", "--resume", *SMOKE]) == 0  # continue the finetuning run to step 3
+    assert ckpt.read_meta(fine / "checkpoints" / "last").step == 3
+
+    policy, loaded = ckpt.load_policy(fine / "checkpoints" / "last")
+    stats = ckpt.statistics_of(loaded)
+    assert stats.embodiments == ["locoman_unimanual_right"]
+    weights = ckpt.read_tensors(fine / "checkpoints" / "last")
+    assert all(torch.equal(v, weights[k]) for k, v in policy.state_dict().items() if k in weights)
+
+
+def test_list_presets(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["train", "--list-presets"]) == 0
+    listed = capsys.readouterr().out.splitlines()
+    names = [line.split()[0] for line in listed]
+    assert "mxt-pretrain-toy_collection" in names and "hit-quick" in names
+    assert not any(n.startswith("_") for n in names)
+
+
+@pytest.mark.parametrize(
+    ("extra", "expected"),
+    [
+        (["--preset", "mxt-nope"], "unknown preset 'mxt-nope'"),
+        (["--preset", "mxt-scratch-smoke", "--set", "optimizer.lrr=1"], "optimizer.lrr"),
+        (["--preset", "mxt-scratch-smoke", "--set", "model.config.hidden=3"], "hidden"),
+        (["--preset", "mxt-scratch-smoke", "--init", "/no/such/checkpoint"], "/no/such/checkpoint"),
+        (["--preset", "mxt-scratch-smoke", "--resume"], "--resume"),
+    ],
+)
+def test_user_errors_are_one_line(
+    extra: list[str], expected: str, tmp_path: Path, datasets: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = main(["train", *extra, "--data", str(datasets["locoman_unimanual_right"]), "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err.strip()
+    assert code != 0
+    assert expected in err and len(err.splitlines()) == 1, err
+
+
+def test_missing_data_dir_and_arguments(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    missing = tmp_path / "nothing"
+    assert main(["train", "--preset", "mxt-scratch-smoke", "--data", str(missing), "--out", str(tmp_path / "r")]) != 0
+    assert str(missing) in capsys.readouterr().err
+    assert main(["train", "--preset", "mxt-scratch-smoke"]) != 0
+    assert "--data" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("preset", ["hit-smoke", "hpt-smoke", "mxt_agg-smoke"])
+def test_baseline_smoke_presets_train(preset: str, tmp_path: Path, datasets: dict[str, Path]) -> None:
+    out = tmp_path / preset
+    data = [str(d) for d in datasets.values()]
+    assert main(["train", "--preset", preset, "--data", *data, "--out", str(out), "--steps", "2", *SMOKE]) == 0
+    meta = ckpt.read_meta(out / "checkpoints" / "last")
+    assert meta.model_name == preset.split("-")[0] and meta.step == 2
+    assert meta.val_loss is not None and meta.val_loss == meta.val_loss  # finite validation loss, not NaN
