@@ -34,9 +34,9 @@ def sim_robot(body: str, mode: str, fps: float) -> EnvRobot:
     return EnvRobot(H2LEnv(EnvConfig.quick(body, mode, fps=fps)))  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("body", ["human"])
-def test_fake_vision_pro_drives_the_sim_into_a_valid_episode(tmp_path: Path, body: str) -> None:
-    fps, mode = 10.0, "bimanual"
+@pytest.mark.parametrize(("body", "mode"), [("human", "bimanual"), ("locoman", "unimanual-right")])
+def test_fake_vision_pro_drives_the_sim_into_a_valid_episode(tmp_path: Path, body: str, mode: str) -> None:
+    fps = 10.0
     embodiment = default_registry().find(body, mode)
     scripted = ScriptedSource(SwayOperator(period_s=1.0), fps=60.0)
     with FakeVisionPro(scripted.frames, ListenerConfig(port=0), fps=60.0) as server:
@@ -57,6 +57,7 @@ def test_fake_vision_pro_drives_the_sim_into_a_valid_episode(tmp_path: Path, bod
     episode = read_episode(loop.saved[0])
     assert episode.length == 10
     assert np.ptp(episode.actions["eef"][:, 0]) > 0.005
+    assert np.ptp(episode.proprio["eef"][:, 0]) > 0.002
     assert source.stats.accepted > 0 and source.stats.dropped == 0
 
 

@@ -153,7 +153,11 @@ class _VideoView:
     def __init__(self, path: Path, fps: float) -> None:
         import imageio.v2 as imageio
 
-        self._writer = imageio.get_writer(str(path), fps=fps, macro_block_size=1)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self._writer = imageio.get_writer(str(path), fps=fps, macro_block_size=1)
+        except (OSError, ValueError) as exc:
+            raise ConfigError(f"{path}: cannot write the view video ({exc})") from None
 
     def __call__(self, image: Any) -> None:
         self._writer.append_data(image)
