@@ -185,3 +185,30 @@ def test_replaying_a_recorded_stream_reproduces_commands_and_episodes_bit_for_bi
             for key in getattr(a, group):
                 assert np.array_equal(getattr(a, group)[key], getattr(b, group)[key]), (group, key)
         assert a.metadata == b.metadata
+
+
+class Fenced(KinematicRobot):
+    """Rejects (keeps the previous command for) any right end-effector target beyond ``x_max``."""
+
+    x_max = P0[6] + 0.02
+
+    def step(self, command: np.ndarray):
+        if command[6] > self.x_max:
+            return self._observation()
+        return super().step(command)
+
+
+def test_rejected_targets_are_neither_tracked_nor_recorded(tmp_path: Path) -> None:
+    embodiment = get_embodiment("locoman_unimanual_right")
+    robot = Fenced(embodiment, P0)
+    source = ScriptedSource(SwayOperator(amplitude_m=0.06, period_s=2.0), fps=FPS)
+    recorder = EpisodeRecorder(tmp_path, embodiment, FPS, task="toy")
+    config = LoopConfig(fps=FPS, auto_start=True, max_episode_s=2.0, episodes=1)
+    loop = TeleopLoop(source, robot, RobotMapper("unimanual-right"), ("right",), config, recorder)
+    ticks = [loop.tick(k / FPS) for k in range(121)]
+    assert loop.done
+    sent = max(t.command[6] for t in ticks)
+    assert sent <= Fenced.x_max
+    actions = read_episode(loop.saved[0]).actions["eef"][:, 0]
+    assert actions.max() <= Fenced.x_max
+    assert np.sum(actions == actions.max()) > 5, "the last accepted target is held while the operator is beyond"

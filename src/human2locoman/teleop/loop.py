@@ -6,8 +6,10 @@ One :meth:`TeleopLoop.tick` per control period (the episode rate, 60 Hz by defau
 2. gestures drive the session: start (anchor the unified frame and eq. 1 at the operator's posture),
    pause / resume (start again, re-anchored at the current command), reset-and-save, discard;
 3. while recording with a healthy stream and a new frame, map it and pass it through the command
-   filters (safety, then smoothing); anything else, or a non-finite result, holds the last safe target;
-4. step the robot and record ``(observation the command was computed from, command)``.
+   command filters; anything else, or a non-finite result, holds the last safe target;
+4. step the robot, which runs its own safety checks, smoothing and whole-body controller, and record
+   ``(observation the command was computed from, the command the robot accepted)``; the accepted
+   command is the next "last safe target".
 
 The loop has no clock of its own: ``tick(now)`` takes the time, so the same stream replayed with the
 same tick times reproduces a run bit for bit. :meth:`run` supplies wall-clock or simulated time.
@@ -36,7 +38,7 @@ from human2locoman.teleop.xr import Hand, UnifiedFrame, XRFrame
 LOG = logging.getLogger(__name__)
 
 CommandFilter = Callable[[np.ndarray], np.ndarray]
-"""``(20,)`` target -> ``(20,)`` target: a safety filter or a smoother (state lives in the callable)."""
+"""``(20,)`` target -> ``(20,)`` target, applied before the robot (e.g. a bridge's own limits)."""
 
 
 class Phase(enum.Enum):
@@ -139,9 +141,9 @@ class TeleopLoop:
                 target = candidate
             else:
                 LOG.warning("teleop: non-finite command dropped; holding the last safe target")
-        self._hold = np.array(target, dtype=np.float64)
         observed = self._observation
-        self._observation = self.robot.step(self._hold)
+        self._observation = self.robot.step(target)
+        self._hold = self.robot.accepted_command()
         if self.view is not None:
             self.view(self._observation["images"]["main"])
         if self.phase is Phase.RECORDING and self.recorder is not None:

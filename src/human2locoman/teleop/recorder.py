@@ -3,7 +3,8 @@
 Per step ``t`` it stores the observation the command was computed from and the command (paper eq. 2-3):
 
 * robot: images and proprioception from the robot's observation (o^R), ``joint_pos`` / ``joint_vel``;
-  actions are the safe target sent to the controller (a^R: body, eef, gripper);
+  actions are the target the robot accepted (a^R: body, eef, gripper; an unsafe target is replaced by
+  the previous one, which the robot keeps tracking);
 * human: head, wrists and grasp state from the mapped XR frame (o^H = a^H, the same series), the hand
   landmarks in the unified frame (``right_hand_joints`` / ``left_hand_joints``, 75 each), images from the
   observation.

@@ -30,20 +30,27 @@ class Robot(Protocol):
         ...
 
     def step(self, command: np.ndarray) -> Observation:
-        """Track ``command (20,)`` for one tick; returns the new observation."""
+        """Track ``command (20,)`` for one tick (or keep the previous one if it is unsafe); the new observation."""
+        ...
+
+    def accepted_command(self) -> np.ndarray:
+        """``(20,)`` the command the robot tracks now: the last one its safety checks accepted."""
         ...
 
     def close(self) -> None: ...
 
 
 class EnvRobot:
-    """:class:`Robot` over the simulation env (``sim.env.H2LEnv``): whole-body controller and physics included."""
+    """:class:`Robot` over the simulation env (``sim.env.H2LEnv``): its robot runs the safety checks
+    (``last_report``), the smoothing and the whole-body controller on every command."""
 
     def __init__(self, env: Any) -> None:
         self.env = env
+        self._accepted = np.zeros(COMMAND_DIM)
 
     def reset(self, seed: int) -> Observation:
         observation, _ = self.env.reset(seed=seed)
+        self._accepted = self.default_command()
         return dict(observation)
 
     def default_command(self) -> np.ndarray:
@@ -51,7 +58,14 @@ class EnvRobot:
 
     def step(self, command: np.ndarray) -> Observation:
         observation, *_ = self.env.step(command)
+        agent = self.env.agent
+        report = getattr(agent, "last_report", None)
+        if not getattr(agent, "in_transition", False) and (report is None or report.ok):
+            self._accepted = np.array(command, dtype=np.float64)
         return dict(observation)
+
+    def accepted_command(self) -> np.ndarray:
+        return self._accepted.copy()
 
     def close(self) -> None:
         self.env.close()
@@ -86,6 +100,9 @@ class KinematicRobot:
     def step(self, command: np.ndarray) -> Observation:
         self._command = np.asarray(command, dtype=np.float64).copy()
         return self._observation()
+
+    def accepted_command(self) -> np.ndarray:
+        return self._command.copy()
 
     def close(self) -> None:
         """Nothing to release."""
