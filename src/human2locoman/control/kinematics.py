@@ -92,28 +92,28 @@ class Task:
     velocity: Array
 
 
-def damped_pinv(jacobian: Array, damping: float) -> Array:
-    """Damped least-squares inverse ``J^T (J J^T + damping^2 I)^-1``, ``(k, n) -> (n, k)``."""
-    k = jacobian.shape[0]
-    gram = jacobian @ jacobian.T + (damping**2) * np.eye(k)
-    return np.asarray(np.linalg.solve(gram, jacobian).T, dtype=np.float64)
-
-
-def prioritized_solve(tasks: Sequence[Task], n: int, damping: float) -> tuple[Array, Array]:
+def prioritized_solve(
+    tasks: Sequence[Task], n: int, damping: float, rank_tolerance: float = 1e-4
+) -> tuple[Array, Array]:
     """Stack tasks by strict priority with recursive null-space projection.
 
-    Each task acts only in the null space of all higher tasks. Returns ``(delta_q (n,), qdot (n,))``: the
-    configuration step reducing the position errors and the velocity realising the feed-forward velocities.
+    Each task acts only in the exact null space of all higher tasks: the projector is updated with the row
+    space of the projected Jacobian (singular values above ``rank_tolerance``), and the task is solved by
+    damped least squares in that row space, so lower tasks never disturb higher ones, even when a task
+    is rank deficient. Returns ``(delta_q (n,), qdot (n,))``: the configuration step reducing the position
+    errors and the velocity realising the feed-forward velocities.
     """
     delta = np.zeros(n)
     qdot = np.zeros(n)
     null = np.eye(n)
     for task in tasks:
-        projected = task.jacobian @ null
-        inverse = damped_pinv(projected, damping)
+        u, sigma, vt = np.linalg.svd(task.jacobian @ null, full_matrices=False)
+        keep = sigma > rank_tolerance
+        u, sigma, vt = u[:, keep], sigma[keep], vt[keep]
+        inverse = vt.T @ ((sigma / (sigma**2 + damping**2))[:, None] * u.T)
         delta = delta + inverse @ (task.error - task.jacobian @ delta)
         qdot = qdot + inverse @ (task.velocity - task.jacobian @ qdot)
-        null = null - inverse @ projected
+        null = null - vt.T @ vt
     return delta, qdot
 
 
