@@ -79,9 +79,8 @@ def _run_session(args: argparse.Namespace, body: str) -> int:
         auto_start=args.auto_start,
         seed=args.seed,
     )
-    source: Any = _make_source(args)
-    if args.record_stream is not None:
-        source = StreamRecorder(source, args.record_stream)
+    origin: Any = _make_source(args)
+    source = StreamRecorder(origin, args.record_stream) if args.record_stream is not None else origin
     robot = _make_robot(args, body, mode)
     recorder = EpisodeRecorder(args.out, embodiment, args.fps, args.task, args.operator, compress=not args.raw_images)
     mapper = HumanMapper() if body == "human" else RobotMapper(mode)
@@ -90,7 +89,8 @@ def _run_session(args: argparse.Namespace, body: str) -> int:
     loop = TeleopLoop(source, robot, mapper, hands, config, recorder, view=view)
     LOG.info("%s: %s source, %s mode, episodes to %s", embodiment.name, args.source, mode, args.out)
     try:
-        loop.run(realtime=args.realtime or not scripted, stop=_replay_finished(source))
+        stop = (lambda: origin.finished) if scripted else None
+        loop.run(realtime=args.realtime or not scripted, stop=stop)
     finally:
         source.close()
         robot.close()
@@ -138,13 +138,6 @@ def _make_robot(args: argparse.Namespace, body: str, mode: str) -> Any:
 
     make = EnvConfig.full if args.full_resolution else EnvConfig.quick
     return EnvRobot(H2LEnv(make(body, mode, fps=args.fps)))  # type: ignore[arg-type]
-
-
-def _replay_finished(source: Any) -> Any:
-    inner = getattr(source, "source", source)
-    if hasattr(inner, "finished"):
-        return lambda: inner.finished
-    return None
 
 
 class _VideoView:

@@ -1,12 +1,12 @@
-"""The teleop loop: XR frame -> unified frame -> mapping -> safety -> smoothing -> robot, and the recorder.
+"""The teleop loop: XR frame -> unified frame -> mapping -> robot (safety, smoothing, controller) -> recorder.
 
 One :meth:`TeleopLoop.tick` per control period (the episode rate, 60 Hz by default):
 
 1. poll the source for the newest frame; feed the watchdog and the gesture detector;
 2. gestures drive the session: start (anchor the unified frame and eq. 1 at the operator's posture),
    pause / resume (start again, re-anchored at the current command), reset-and-save, discard;
-3. while recording with a healthy stream and a new frame, map it and pass it through the command
-   command filters; anything else, or a non-finite result, holds the last safe target;
+3. while recording with a healthy stream and a new frame, map it (eq. 1); anything else, or a
+   non-finite result, holds the last safe target;
 4. step the robot, which runs its own safety checks, smoothing and whole-body controller, and record
    ``(observation the command was computed from, the command the robot accepted)``; the accepted
    command is the next "last safe target".
@@ -20,7 +20,7 @@ from __future__ import annotations
 import enum
 import logging
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,9 +36,6 @@ from human2locoman.teleop.watchdog import Watchdog
 from human2locoman.teleop.xr import Hand, UnifiedFrame, XRFrame
 
 LOG = logging.getLogger(__name__)
-
-CommandFilter = Callable[[np.ndarray], np.ndarray]
-"""``(20,)`` target -> ``(20,)`` target, applied before the robot (e.g. a bridge's own limits)."""
 
 
 class Phase(enum.Enum):
@@ -92,7 +89,6 @@ class TeleopLoop:
         hands: tuple[Hand, ...],
         config: LoopConfig | None = None,
         recorder: EpisodeRecorder | None = None,
-        filters: Sequence[CommandFilter] = (),
         gestures: GestureDetector | None = None,
         view: Callable[[np.ndarray], None] | None = None,
     ) -> None:
@@ -101,7 +97,6 @@ class TeleopLoop:
         self.robot = robot
         self.mapper = mapper
         self.recorder = recorder
-        self.filters = tuple(filters)
         self.gestures = gestures or GestureDetector()
         self.view = view
         self.watchdog = Watchdog(hands, self.config.watchdog_s)
@@ -135,8 +130,6 @@ class TeleopLoop:
             unified = self._unified.apply(self._latest)
         if self.phase is Phase.RECORDING and fault is None and frame is not None and unified is not None:
             candidate = self.mapper(unified)
-            for command_filter in self.filters:
-                candidate = command_filter(candidate)
             if np.all(np.isfinite(candidate)):
                 target = candidate
             else:

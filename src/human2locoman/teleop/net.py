@@ -110,10 +110,12 @@ class MessageGate:
             self.stats.accepted += 1
             return frame
 
-    def reject_unauthorized(self) -> None:
-        """Count a message that carried a wrong or missing token."""
+    def reject(self, reason: str, detail: str) -> None:
+        """Count and log a message dropped before parsing; ``reason`` is a :class:`MessageStats` counter."""
+        if reason not in ("oversized", "malformed", "out_of_order", "unauthorized"):
+            raise ValueError(f"unknown drop reason {reason!r}")
         with self._lock:
-            self._drop("unauthorized", "missing or wrong token")
+            self._drop(reason, detail)
 
     def _drop(self, reason: str, detail: str) -> None:
         setattr(self.stats, reason, getattr(self.stats, reason) + 1)

@@ -254,7 +254,10 @@ class FakeVisionPro:
             self._stream, request_deserializer=HandUpdate.FromString, response_serializer=_serialize
         )
         self._server.add_generic_rpc_handlers((grpc.method_handlers_generic_handler(SERVICE, {METHOD: handler}),))
-        self.port = self._server.add_insecure_port(f"{self.config.host}:{self.config.port}")
+        try:
+            self.port = self._server.add_insecure_port(f"{self.config.host}:{self.config.port}")
+        except RuntimeError:
+            self.port = 0
         if self.port == 0:
             raise ConfigError(f"fake vision pro: cannot bind {self.config.host}:{self.config.port}")
 

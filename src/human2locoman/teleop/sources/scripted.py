@@ -173,10 +173,15 @@ class ScriptedSource:
     def _time(self, index: int) -> float:
         return self.start_s + index / self.fps
 
+    @property
+    def finished(self) -> bool:
+        """True once the duration has been streamed."""
+        return self.duration_s is not None and self._time(self._index) - self.start_s > self.duration_s
+
     def poll(self) -> XRFrame | None:
-        t = self._time(self._index)
-        if self.duration_s is not None and t - self.start_s > self.duration_s:
+        if self.finished:
             return None
+        t = self._time(self._index)
         self._index += 1
         return self.operator.frame(t)
 

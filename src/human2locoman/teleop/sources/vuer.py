@@ -212,14 +212,10 @@ class VuerListener:
             if self.config.token:
                 token = parts[0].decode("utf-8", "replace") if len(parts) == 2 else None
                 if not self.config.token_ok(token):
-                    self.source.gate.reject_unauthorized()
+                    self.source.gate.reject("unauthorized", "missing or wrong token")
                     continue
                 parts = parts[1:]
             if len(parts) != 1:
-                self.source.gate.admit(b"", _multipart_error)
+                self.source.gate.reject("malformed", f"{len(parts)} message frames, expected the event alone")
                 continue
             self.source.push(parts[0])
-
-
-def _multipart_error(raw: bytes | str) -> XRFrame | None:
-    raise MessageError("vuer listener: expected a single-frame message (or token + event)")
