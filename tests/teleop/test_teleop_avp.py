@@ -7,15 +7,17 @@ import time
 import numpy as np
 import pytest
 
-from human2locoman.errors import ConfigError
+from human2locoman.errors import ConfigError, MessageError
 from human2locoman.teleop.net import ListenerConfig
 from human2locoman.teleop.sources.avp import (
     METHOD_PATH,
     AVPSource,
     FakeVisionPro,
     HandUpdate,
+    avp_stream_to_frame,
     frame_to_hand_update,
     hand_update_to_frame,
+    read_matrix,
 )
 from human2locoman.teleop.sources.base import HandHold
 from human2locoman.teleop.sources.scripted import ScriptedSource, SwayOperator
@@ -86,3 +88,22 @@ def test_non_local_bind_needs_a_token() -> None:
     with pytest.raises(ConfigError, match="token"):
         ListenerConfig(port=12345, host="0.0.0.0")
     assert ListenerConfig(port=12345, host="0.0.0.0", token="t").token_ok("t")
+
+
+def test_avp_stream_dicts_map_to_the_same_frame_as_the_wire() -> None:
+    truth = SwayOperator().frame(0.4)
+    update = frame_to_hand_update(truth)
+    yup_to_zup = np.diag([1.0, 1.0, 1.0, 1.0])
+    yup_to_zup[1:3, 1:3] = [[0.0, -1.0], [1.0, 0.0]]
+    turn = np.eye(4)
+    turn[1:3, 1:3] = [[0.0, 1.0], [-1.0, 0.0]]
+    data = {"head": (yup_to_zup @ read_matrix(update.Head) @ turn)[None]}
+    for hand, field in (("right", "right_hand"), ("left", "left_hand")):
+        msg = getattr(update, field)
+        data[f"{hand}_wrist"] = (yup_to_zup @ read_matrix(msg.wristMatrix))[None]
+        data[f"{hand}_fingers"] = np.stack([read_matrix(j) for j in msg.skeleton.jointMatrices])
+    frame = avp_stream_to_frame(data, 0.4, HandHold())
+    for name in ("head", "right_wrist", "left_wrist", "right_landmarks", "left_landmarks"):
+        assert np.allclose(getattr(frame, name), getattr(truth, name), atol=1e-6), name
+    with pytest.raises(MessageError, match="left_fingers"):
+        avp_stream_to_frame({**data, "left_fingers": np.zeros((3, 4, 4))}, 0.5, HandHold())

@@ -8,7 +8,8 @@ with ``left_hand = 1``, ``right_hand = 2`` (``Hand``: ``wristMatrix = 1``, ``ske
 joints (27 in newer apps: two forearm joints follow, ignored). Port 12345.
 
 :class:`AVPSource` is the client; :class:`FakeVisionPro` serves XR frames with the same protocol (tests,
-demos, or bridging a recorded stream to another machine).
+demos, or bridging a recorded stream to another machine); :func:`avp_stream_to_frame` reads data in the
+``avp_stream`` package's own (already Z-up) dict format.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from __future__ import annotations
 import logging
 import threading
 import time as _time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from concurrent import futures
 from functools import partial
 from typing import Any
@@ -51,6 +52,8 @@ TOKEN_METADATA_KEY = "x-h2l-token"
 MAX_MESSAGE_BYTES = 64 * 1024
 _MATRIX_FIELDS = tuple(f"m{row}{col}" for row in range(4) for col in range(4))
 _HAND_FIELDS: dict[Hand, str] = {"right": "right_hand", "left": "left_hand"}
+_AVP_STREAM_TO_YUP = geometry.make_pose(np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]), np.zeros(3))
+_AVP_STREAM_HEAD_TURN = geometry.make_pose(geometry.rot_x(np.pi / 2), np.zeros(3))
 
 
 def _message_field(name: str, number: int, type_name: str | None = None, repeated: bool = False) -> Any:
@@ -106,29 +109,20 @@ def write_matrix(target: Any, matrix: np.ndarray) -> None:
         setattr(target, name, float(value))
 
 
-def _read_hand(update: Any, hand: Hand) -> tuple[np.ndarray, np.ndarray]:
-    """``(wrist (4, 4), landmarks (25, 3))`` in the Z-up world; a hand with no skeleton reads as degenerate."""
-    msg = getattr(update, _HAND_FIELDS[hand])
-    joints = msg.skeleton.jointMatrices
-    if len(joints) == 0:
-        return np.zeros((4, 4)), np.zeros((NUM_LANDMARKS, 3))
-    if len(joints) < NUM_LANDMARKS:
-        raise MessageError(f"vision pro: {hand} hand has {len(joints)} joints, expected {NUM_LANDMARKS} or more")
-    wrist_yup = read_matrix(msg.wristMatrix)
-    local = np.array([[j.m03, j.m13, j.m23] for j in joints[:NUM_LANDMARKS]], dtype=np.float64)
-    landmarks_yup = geometry.transform_points(wrist_yup, local)
-    return yup_pose_to_zup(wrist_yup), yup_points_to_zup(landmarks_yup)
-
-
-def hand_update_to_frame(update: Any, time: float, hands: HandHold) -> XRFrame:
-    """A ``HandUpdate`` -> :class:`XRFrame` (Z-up); degenerate hands keep their last tracked pose."""
-    head = yup_pose_to_zup(read_matrix(update.Head))
+def _device_frame(
+    time: float, head_yup: np.ndarray, hands_yup: dict[Hand, tuple[np.ndarray, np.ndarray]], hold: HandHold
+) -> XRFrame:
+    """The Z-up frame of ARKit poses: ``head_yup (4, 4)``; per hand the wrist ``(4, 4)`` and the joint
+    positions in the wrist frame ``(25, 3)`` (a zero wrist for a hand the device did not send)."""
+    head = yup_pose_to_zup(head_yup)
     if not is_tracked_pose(head):
         raise MessageError("vision pro: head is not a rigid transform")
     wrists, landmarks, tracked = {}, {}, {}
     for hand in HANDS:
-        wrist, points = _read_hand(update, hand)
-        wrists[hand], landmarks[hand], tracked[hand] = hands.update(hand, wrist, points)
+        wrist_yup, local = hands_yup[hand]
+        with np.errstate(invalid="ignore"):
+            points = yup_points_to_zup(geometry.transform_points(wrist_yup, local))
+        wrists[hand], landmarks[hand], tracked[hand] = hold.update(hand, yup_pose_to_zup(wrist_yup), points)
     return XRFrame(
         time=time,
         head=head,
@@ -139,6 +133,50 @@ def hand_update_to_frame(update: Any, time: float, hands: HandHold) -> XRFrame:
         right_tracked=tracked["right"],
         left_tracked=tracked["left"],
     )
+
+
+def _untracked_hand() -> tuple[np.ndarray, np.ndarray]:
+    return np.zeros((4, 4)), np.zeros((NUM_LANDMARKS, 3))
+
+
+def _read_hand(update: Any, hand: Hand) -> tuple[np.ndarray, np.ndarray]:
+    """``(wrist (4, 4), joint positions in the wrist frame (25, 3))`` of a ``HandUpdate``, Y-up."""
+    msg = getattr(update, _HAND_FIELDS[hand])
+    joints = msg.skeleton.jointMatrices
+    if len(joints) == 0:
+        return _untracked_hand()
+    if len(joints) < NUM_LANDMARKS:
+        raise MessageError(f"vision pro: {hand} hand has {len(joints)} joints, expected {NUM_LANDMARKS} or more")
+    local = np.array([[j.m03, j.m13, j.m23] for j in joints[:NUM_LANDMARKS]], dtype=np.float64)
+    return read_matrix(msg.wristMatrix), local
+
+
+def hand_update_to_frame(update: Any, time: float, hands: HandHold) -> XRFrame:
+    """A ``HandUpdate`` -> :class:`XRFrame` (Z-up); degenerate hands keep their last tracked pose."""
+    return _device_frame(time, read_matrix(update.Head), {hand: _read_hand(update, hand) for hand in HANDS}, hands)
+
+
+def avp_stream_to_frame(data: Mapping[str, Any], time: float, hands: HandHold) -> XRFrame:
+    """A dict in ``avp_stream``'s format (``VisionProStreamer.latest`` or its recordings) -> :class:`XRFrame`.
+
+    That format is Z-up by left-multiplying ARKit poses with ``[[1,0,0],[0,0,-1],[0,1,0]]``, the head also
+    right-multiplied by a -90 degree turn about x; ``right_fingers`` / ``left_fingers`` are ``(25, 4, 4)``
+    in the wrist frame. Both are undone here, then the frame is built as from the wire.
+    """
+    try:
+        head = _AVP_STREAM_TO_YUP @ np.asarray(data["head"], dtype=np.float64).reshape(4, 4) @ _AVP_STREAM_HEAD_TURN
+        hands_yup = {}
+        for hand in HANDS:
+            wrist = _AVP_STREAM_TO_YUP @ np.asarray(data[f"{hand}_wrist"], dtype=np.float64).reshape(4, 4)
+            fingers = np.asarray(data[f"{hand}_fingers"], dtype=np.float64)
+            if fingers.ndim != 3 or fingers.shape[0] < NUM_LANDMARKS or fingers.shape[1:] != (4, 4):
+                raise MessageError(f"avp_stream data: {hand}_fingers has shape {fingers.shape}, expected (25, 4, 4)")
+            hands_yup[hand] = (wrist, fingers[:NUM_LANDMARKS, :3, 3])
+    except KeyError as exc:
+        raise MessageError(f"avp_stream data: missing {exc}") from None
+    except ValueError as exc:
+        raise MessageError(f"avp_stream data: {exc}") from None
+    return _device_frame(time, head, hands_yup, hands)
 
 
 def frame_to_hand_update(frame: XRFrame) -> Any:
