@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -79,23 +80,21 @@ def _run_session(args: argparse.Namespace, body: str) -> int:
         auto_start=args.auto_start,
         seed=args.seed,
     )
-    origin: Any = _make_source(args)
-    source = StreamRecorder(origin, args.record_stream) if args.record_stream is not None else origin
-    robot = _make_robot(args, body, mode)
     recorder = EpisodeRecorder(args.out, embodiment, args.fps, args.task, args.operator, compress=not args.raw_images)
     mapper = HumanMapper() if body == "human" else RobotMapper(mode)
-    hands = active_hands(mode)
-    view = _VideoView(args.view, args.fps) if args.view is not None else None
-    loop = TeleopLoop(source, robot, mapper, hands, config, recorder, view=view)
-    LOG.info("%s: %s source, %s mode, episodes to %s", embodiment.name, args.source, mode, args.out)
-    try:
-        stop = (lambda: origin.finished) if scripted else None
-        loop.run(realtime=args.realtime or not scripted, stop=stop)
-    finally:
-        source.close()
-        robot.close()
-        if view is not None:
-            view.close()
+    with ExitStack() as resources:
+        robot = _make_robot(args, body, mode)
+        resources.callback(robot.close)
+        origin: Any = _make_source(args)
+        source = StreamRecorder(origin, args.record_stream) if args.record_stream is not None else origin
+        resources.callback(source.close)
+        view = None
+        if args.view is not None:
+            view = _VideoView(args.view, args.fps)
+            resources.callback(view.close)
+        loop = TeleopLoop(source, robot, mapper, active_hands(mode), config, recorder, view=view)
+        LOG.info("%s: %s source, %s mode, episodes to %s", embodiment.name, args.source, mode, args.out)
+        loop.run(realtime=args.realtime or not scripted, stop=(lambda: origin.finished) if scripted else None)
     LOG.info("saved %d episode(s) in %s", len(loop.saved), args.out)
     return 0
 
@@ -124,15 +123,11 @@ def _make_source(args: argparse.Namespace) -> Any:
 
 def _make_robot(args: argparse.Namespace, body: str, mode: str) -> Any:
     if args.robot == "kinematic":
-        import numpy as np
-
         from human2locoman.embodiments import default_registry
         from human2locoman.teleop.robots import KinematicRobot
 
-        body_pose, right, left = [0.0, 0.0, 0.28, 0.0, 0.0, 0.0], [0.25, -0.1, 0.1, 0, 0, 0], [0.25, 0.1, 0.1, 0, 0, 0]
-        reset = np.array([*body_pose, *right, *left, 1.0, 1.0])
         size = (480, 1280) if args.full_resolution else (48, 128)
-        return KinematicRobot(default_registry().find(body, mode), reset, image_size=size)
+        return KinematicRobot(default_registry().find(body, mode), image_size=size)
     from human2locoman.sim.env import EnvConfig, H2LEnv
     from human2locoman.teleop.robots import EnvRobot
 

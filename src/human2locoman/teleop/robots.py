@@ -16,6 +16,10 @@ from human2locoman.errors import ConfigError
 from human2locoman.teleop.mapping import BODY, COMMAND_DIM
 
 Observation = dict[str, Any]
+STANDING_RESET = np.array(
+    [0, 0, 0.28, 0, 0, 0, 0.25, -0.1, 0.1, 0, 0, 0, 0.25, 0.1, 0.1, 0, 0, 0, 1.0, 1.0], dtype=float
+)
+"""A plausible reset command (torso at standing height, both end effectors ahead of it, grippers half open)."""
 
 
 class Robot(Protocol):
@@ -73,9 +77,15 @@ class EnvRobot:
 
 class KinematicRobot:
     """A stand-in that reaches every command at once and shows flat grey images (dry runs of an XR setup,
-    tests, benchmarks). Its reset pose is ``reset_command``."""
+    tests, benchmarks). Its reset pose is ``reset_command``; views are ``image_size`` (main) and half as wide
+    (wrist)."""
 
-    def __init__(self, embodiment: Embodiment, reset_command: np.ndarray, image_size: tuple[int, int] = (48, 128)):
+    def __init__(
+        self,
+        embodiment: Embodiment,
+        reset_command: np.ndarray = STANDING_RESET,
+        image_size: tuple[int, int] = (48, 128),
+    ) -> None:
         command = np.asarray(reset_command, dtype=np.float64)
         if command.shape != (COMMAND_DIM,) or not np.all(np.isfinite(command)):
             raise ConfigError(f"reset command must be {COMMAND_DIM} finite values, got shape {command.shape}")
