@@ -151,20 +151,21 @@ class TeleopLoop:
         """Tick at ``fps`` until ``episodes`` are saved, ``max_ticks`` ran or ``stop()``; returns the ticks run.
 
         ``realtime=False`` uses simulated time (tick / fps) and never sleeps: scripted and replayed runs.
+        In real time a tick more than a period late restarts the schedule instead of causing a burst.
         """
         period = 1.0 / self.config.fps
-        start = time.monotonic()
+        start = deadline = time.monotonic()
         ticks = 0
         while not self.done and (max_ticks is None or ticks < max_ticks) and not (stop is not None and stop()):
             if realtime:
-                deadline = start + ticks * period
                 delay = deadline - time.monotonic()
                 if delay > 0:
                     time.sleep(delay)
-                now = time.monotonic() - start
+                now = time.monotonic()
+                deadline = deadline + period if now - deadline <= period else now + period
+                self.tick(now - start)
             else:
-                now = ticks * period
-            self.tick(now)
+                self.tick(ticks * period)
             ticks += 1
         return ticks
 
