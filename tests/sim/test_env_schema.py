@@ -6,8 +6,11 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import warnings
+
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 
 from human2locoman import geometry
 from human2locoman.data.schema import OTHER_BY_BODY, OTHER_DIMS, PROPRIO_DIMS
@@ -125,6 +128,14 @@ def test_the_human_follows_the_command_in_the_unified_frame() -> None:
     np.testing.assert_allclose(obs["proprio"]["eef"][:3], command[6:9], atol=3e-3)
     left_rotation = geometry.xyzrpy_to_pose(obs["proprio"]["eef"][6:])[:3, :3]
     assert geometry.rotation_angle(left_rotation, geometry.rpy_to_matrix(command[15:18])) < 0.02
+    env.close()
+
+
+def test_passes_the_gymnasium_env_checker() -> None:
+    env = make_env("human_unimanual_left")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # advice on unbounded proprio boxes and unnormalised actions
+        check_env(env)
     env.close()
 
 

@@ -30,7 +30,8 @@ class RenderConfig:
 
     ``main`` is the side-by-side stereo image: each eye is ``(H, W / 2)``. ``multisample`` is 4x
     anti-aliasing; ``smooth_primitives`` draws spheres and capsules with MuJoCo's default tessellation
-    instead of a coarse one (on CPU both cost several times the rendering time of the quick preset).
+    instead of a coarse one. ``shadow_size`` is the shadow map's side in texels (MuJoCo's default 4096
+    costs ~100 ms a frame on CPU; 1024 ~10 ms).
     """
 
     main: Size = (120, 320)
@@ -41,12 +42,15 @@ class RenderConfig:
     skybox: bool = False
     multisample: bool = False
     smooth_primitives: bool = False
+    shadow_size: int = 1024
 
     def __post_init__(self) -> None:
         for name in ("main", "wrist", "third_person"):
             size = getattr(self, name)
             if len(size) != 2 or not all(isinstance(v, int) and v > 0 for v in size):
                 raise ConfigError(f"render.{name} must be (height, width) positive integers, got {size}")
+        if self.shadow_size <= 0:
+            raise ConfigError(f"render.shadow_size must be positive, got {self.shadow_size}")
         if self.main[1] % 2:
             raise ConfigError(f"render.main width must be even (two eyes side by side), got {self.main[1]}")
 
@@ -89,6 +93,7 @@ class CameraRig:
     def __init__(self, model: mujoco.MjModel, config: RenderConfig) -> None:
         self.model = model
         self.config = config
+        model.vis.quality.shadowsize = config.shadow_size
         if not config.multisample:
             model.vis.quality.offsamples = 0
         if not config.smooth_primitives:

@@ -109,6 +109,8 @@ class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
     """Gymnasium env over :class:`EnvConfig`; ``render()`` returns the third-person RGB view."""
 
     def __init__(self, config: EnvConfig | None = None, render_mode: str | None = "rgb_array") -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"env.render_mode must be 'rgb_array' (or None), got {render_mode!r}")
         self.config = config or EnvConfig()
         self.render_mode = render_mode
         self.embodiment = self.config.spec
