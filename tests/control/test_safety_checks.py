@@ -45,7 +45,7 @@ def test_singular_leg_is_rejected(robot: LocoManRobot) -> None:
 
 
 def test_knee_too_close_to_ground_is_rejected(robot: LocoManRobot) -> None:
-    report = _check_command(robot, {2: -0.06})
+    report = _check_command(robot, {2: -0.075})
     assert report.failed == ["ground_knee"]
     assert report.values["ground_knee"] < robot.config.safety.knee_clearance
 

@@ -93,7 +93,8 @@ class WholeBodyController:
         )
         self.contact_forces = np.zeros((0, 3))
 
-    def _kinematic_tasks(self, data: mujoco.MjData, targets: WbcTargets) -> list[Task]:
+    def _kinematic_tasks(self, data: mujoco.MjData, targets: WbcTargets, place_contacts: bool) -> list[Task]:
+        """The task stack; contacts are held where they are unless ``place_contacts`` (posture solving)."""
         lay = self.layout
         columns = np.ones(N_DOFS)
         for arm in np.flatnonzero(~targets.arm_active):
@@ -105,7 +106,10 @@ class WholeBodyController:
 
         tasks = []
         if len(targets.contact_sites):
-            tasks.append(points(targets.contact_sites, targets.contact_pos))
+            contacts = points(targets.contact_sites, targets.contact_pos)
+            if not place_contacts:
+                contacts = Task(contacts.jacobian, np.zeros_like(contacts.error), contacts.velocity)
+            tasks.append(contacts)
         torso_rot = data.site_xmat[lay.trunk_site].reshape(3, 3)
         torso_err = np.concatenate(
             [targets.torso_pos - data.site_xpos[lay.trunk_site], orientation_error(targets.torso_rot, torso_rot)]
@@ -144,7 +148,7 @@ class WholeBodyController:
         """One control tick on ``data`` (kinematics and ``qM``/``qfrc_bias`` must be current)."""
         lay, cfg = self.layout, self.config
         q = data.qpos[lay.joint_qpos]
-        delta, qdot = prioritized_solve(self._kinematic_tasks(data, targets), N_DOFS, cfg.ik_damping)
+        delta, qdot = prioritized_solve(self._kinematic_tasks(data, targets, False), N_DOFS, cfg.ik_damping)
         position = q + np.clip(delta[6:], -cfg.max_joint_step, cfg.max_joint_step)
         velocity = qdot[6:].copy()
         for arm in np.flatnonzero(~targets.arm_active):
@@ -174,7 +178,7 @@ class WholeBodyController:
 
     def kinematic_step(self, data: mujoco.MjData, targets: WbcTargets) -> Array:
         """One prioritized configuration step ``(24,)`` toward ``targets`` (kinematics of ``data`` current)."""
-        delta, _ = prioritized_solve(self._kinematic_tasks(data, targets), N_DOFS, self.config.ik_damping)
+        delta, _ = prioritized_solve(self._kinematic_tasks(data, targets, True), N_DOFS, self.config.ik_damping)
         for arm in np.flatnonzero(~targets.arm_active):
             joints = 6 + self.layout.arm_joints(arm)
             delta[joints] = targets.arm_posture[arm] - data.qpos[self.layout.joint_qpos[joints - 6]]
