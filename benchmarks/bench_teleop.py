@@ -42,12 +42,13 @@ MODE = "unimanual-right"
 
 
 class ProbeRobot(KinematicRobot):
-    """Stamps the moment each command reaches it."""
+    """Stamps the moment (wall clock and this thread's CPU clock) each command reaches it."""
 
     stamp = 0.0
+    cpu_stamp = 0.0
 
     def step(self, command: np.ndarray) -> Observation:
-        self.stamp = time.perf_counter()
+        self.stamp, self.cpu_stamp = time.perf_counter(), time.thread_time()
         return super().step(command)
 
 
@@ -98,8 +99,8 @@ def vuer_message(frame: XRFrame, newer: bool) -> str:
     return json.dumps({"etype": "HAND_MOVE", "value": value, "ts": frame.time * 1000.0})
 
 
-def latency_run(kind: str, samples: int) -> np.ndarray:
-    """Per-sample latency (ms) of one format."""
+def latency_run(kind: str, samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-sample latency (ms) of one format: wall clock, and CPU time of this thread (no waiting for the CPU)."""
     operator = SwayOperator()
     frames = [operator.frame(k / FPS) for k in range(samples)]
     robot = ProbeRobot(get_embodiment(f"locoman_{MODE.replace('-', '_')}"), P0)
@@ -122,13 +123,13 @@ def latency_run(kind: str, samples: int) -> np.ndarray:
 
         source = vuer  # type: ignore[assignment]
     loop = TeleopLoop(source, robot, RobotMapper(MODE), active_hands(MODE), LoopConfig(fps=FPS, auto_start=True))
-    out = np.empty(samples)
+    wall, cpu = np.empty(samples), np.empty(samples)
     for k, raw in enumerate(messages):
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.thread_time()
         deliver(raw, k)
         loop.tick(k / FPS)
-        out[k] = (robot.stamp - start) * 1e3
-    return out[10:]
+        wall[k], cpu[k] = (robot.stamp - start) * 1e3, (robot.cpu_stamp - cpu_start) * 1e3
+    return wall[10:], cpu[10:]
 
 
 class StampedSource:
@@ -200,10 +201,11 @@ def main() -> int:
         f"--record-s {args.record_s:g}`.",
         "",
         f"Latency from a message's arrival to the controller's new command ({MODE}, median of {args.runs} runs "
-        f"of {args.samples - 10} messages; goals: median 2 ms, p99 5 ms):",
+        f"of {args.samples - 10} messages; goals: median 2 ms, p99 5 ms). Wall clock includes time the process "
+        "waited for a CPU; CPU is this thread's own time:",
         "",
-        "| source format | message bytes | median ms | p99 ms |",
-        "|---|---|---|---|",
+        "| source format | message bytes | median ms | p99 ms | CPU median ms | CPU p99 ms |",
+        "|---|---|---|---|---|---|",
     ]
     sizes = {
         "vuer-older": len(vuer_message(SwayOperator().frame(0.0), newer=False)),
@@ -211,9 +213,12 @@ def main() -> int:
         "avp": len(frame_to_hand_update(SwayOperator().frame(0.0)).SerializeToString()),
     }
     for kind in kinds:
-        medians = [float(np.median(r)) for r in latency[kind]]
-        p99s = [float(np.percentile(r, 99)) for r in latency[kind]]
-        lines.append(f"| {kind} | {sizes[kind]} | {statistics.median(medians):.3f} | {statistics.median(p99s):.3f} |")
+        cells = []
+        for clock in (0, 1):
+            medians = [float(np.median(r[clock])) for r in latency[kind]]
+            p99s = [float(np.percentile(r[clock], 99)) for r in latency[kind]]
+            cells += [f"{statistics.median(medians):.3f}", f"{statistics.median(p99s):.3f}"]
+        lines.append(f"| {kind} | {sizes[kind]} | {' | '.join(cells)} |")
     frames = int(records[0]["frames"])
     lines += [
         "",
