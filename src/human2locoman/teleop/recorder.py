@@ -61,10 +61,6 @@ class EpisodeRecorder:
     def recording(self) -> bool:
         return self._seed is not None
 
-    @property
-    def length(self) -> int:
-        return len(self._steps)
-
     def begin(self, seed: int) -> None:
         """Start a new episode (dropping any unsaved one)."""
         self._steps, self._images, self._seed = [], {view: [] for view in self.embodiment.images}, seed

@@ -105,10 +105,6 @@ class ReplaySource:
         self.polls = int(arrays["polls"])
         self._next = 0
 
-    def __len__(self) -> int:
-        """Number of frames in the stream."""
-        return len(self._frames)
-
     @property
     def finished(self) -> bool:
         return self._next >= self.polls

@@ -38,7 +38,6 @@ from human2locoman.teleop.xr import (
 )
 
 LOG = logging.getLogger(__name__)
-VUER_BRIDGE_PORT = 8012
 _OLD_KEYS: dict[Hand, tuple[str, str]] = {
     "right": ("rightHand", "rightLandmarks"),
     "left": ("leftHand", "leftLandmarks"),
