@@ -15,7 +15,6 @@ events make frames once a head pose is known; camera-only events only update the
 from __future__ import annotations
 
 import json
-import logging
 import threading
 import time as _time
 from collections.abc import Callable, Mapping
@@ -37,7 +36,6 @@ from human2locoman.teleop.xr import (
     yup_pose_to_zup,
 )
 
-LOG = logging.getLogger(__name__)
 _OLD_KEYS: dict[Hand, tuple[str, str]] = {
     "right": ("rightHand", "rightLandmarks"),
     "left": ("leftHand", "leftLandmarks"),
