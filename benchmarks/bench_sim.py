@@ -21,18 +21,20 @@ from human2locoman.sim.cameras import RenderConfig
 from human2locoman.sim.env import EnvConfig, H2LEnv
 
 
-def median_rate(work: Callable[[], None], count: int, runs: int) -> float:
-    """Median over ``runs`` of ``count`` calls of ``work`` per second."""
-    rates = []
+def median_rate(work: Callable[[], None], count: int, runs: int) -> tuple[float, float]:
+    """Median over ``runs`` of ``count`` calls of ``work`` per wall-clock second and per CPU second of this
+    process (render threads included); the second is what a contended shared machine cannot distort."""
+    wall, cpu = [], []
     for _ in range(runs):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         for _ in range(count):
             work()
-        rates.append(count / (time.perf_counter() - start))
-    return statistics.median(rates)
+        wall.append(count / (time.perf_counter() - start))
+        cpu.append(count / (time.process_time() - start_cpu))
+    return statistics.median(wall), statistics.median(cpu)
 
 
-def env_rates(config: EnvConfig, steps: int, runs: int) -> dict[str, float]:
+def env_rates(config: EnvConfig, steps: int, runs: int) -> dict[str, tuple[float, float]]:
     """Steps/s with observations, steps/s of physics and control alone, and ms per observation render.
 
     Slow cases run fewer steps (about 2 s a run, at least 5 steps)."""
@@ -47,8 +49,9 @@ def env_rates(config: EnvConfig, steps: int, runs: int) -> dict[str, float]:
 
     env.agent.set_target(command)
     physics_per_step = config.physics_hz / config.fps
-    out["physics"] = median_rate(env.agent.step, round(steps * physics_per_step), runs) / physics_per_step
-    out["render_ms"] = 1e3 / median_rate(env.observation, steps, runs)
+    physics = median_rate(env.agent.step, round(steps * physics_per_step), runs)
+    out["physics"] = (physics[0] / physics_per_step, physics[1] / physics_per_step)
+    out["render"] = median_rate(env.observation, steps, runs)
     env.close()
     return out
 
@@ -84,12 +87,20 @@ def main() -> int:
         f"{args.runs} runs of up to {args.steps} env steps at 30 Hz (13-14 physics steps of 400 Hz each).",
         f"Quick preset: {quick}.",
         "",
-        "| case | env steps/s (obs rendered) | physics + control only, steps/s | observation render, ms |",
+        "Each cell: wall clock / CPU time of this process. Rates are env steps per second.",
+        "",
+        "| case | env steps/s, observations rendered | physics + control only | observation render, ms |",
         "|---|---|---|---|",
     ]
     for label, config in cases:
         rates = env_rates(config, args.steps, args.runs)
-        lines.append(f"| {label} | {rates['env']:.1f} | {rates['physics']:.1f} | {rates['render_ms']:.2f} |")
+        env_wall, env_cpu = rates["env"]
+        physics_wall, physics_cpu = rates["physics"]
+        render_ms = (1e3 / rates["render"][0], 1e3 / rates["render"][1])
+        lines.append(
+            f"| {label} | {env_wall:.1f} / {env_cpu:.1f} | {physics_wall:.1f} / {physics_cpu:.1f} "
+            f"| {render_ms[0]:.2f} / {render_ms[1]:.2f} |"
+        )
     lines += ["", "Goal: >= 60 env steps/s for the robot unimanual quick case on 2 cores."]
     sys.stdout.write("\n".join(lines) + "\n")
     return 0
