@@ -20,7 +20,7 @@ class ControllerConfig:
     the MuJoCo position servos at every physics step with the last feed-forward torque.
     """
 
-    decimation: int = 2
+    decimation: int = 4
     friction: float = 0.6
     min_normal_force: float = 1.0
     max_normal_force: float = 150.0

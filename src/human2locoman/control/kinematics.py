@@ -13,8 +13,6 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from human2locoman import geometry
-
 Array = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
@@ -118,8 +116,13 @@ def prioritized_solve(
 
 
 def orientation_error(target: Array, current: Array) -> Array:
-    """World-frame rotation vector taking ``current (3, 3)`` to ``target (3, 3)``."""
-    return geometry.matrix_to_axis_angle(target @ current.T)
+    """Geometric attitude error ``(3,)`` (world frame) from ``current (3, 3)`` to ``target (3, 3)``.
+
+    ``vee(E - E^T) / 2`` with ``E = R_target R_current^T``: ``sin(angle) * axis``, equal to the rotation
+    vector to first order; a control error, not a conversion, cheap enough for every control tick.
+    """
+    e = target @ current.T
+    return 0.5 * np.array([e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]])
 
 
 def manipulability(jacobian: Array) -> float:

@@ -41,6 +41,9 @@ def step_command(current: Array, goal: Array, dt: float, config: SmoothingConfig
     """Advance a ``(20,)`` command by one period ``dt`` toward ``goal (20,)`` within the speed bounds."""
     out = np.empty(20)
     for pose in POSE_SLICES:
+        if np.array_equal(current[pose], goal[pose]):
+            out[pose] = goal[pose]
+            continue
         position, rotation = slice(pose.start, pose.start + 3), slice(pose.start + 3, pose.stop)
         out[position] = step_position(current[position], goal[position], config.max_linear_speed * dt)
         out[rotation] = step_rotation(current[rotation], goal[rotation], config.max_angular_speed * dt)

@@ -259,7 +259,7 @@ class LocoManRobot:
         lo = -np.array(TORSO_RPY_RANGE)
         goal[3:6] = np.clip(goal[3:6], lo, -lo)
         goal[18:20] = np.clip(goal[18:20], self.layout.gripper_range[:, 0], self.layout.gripper_range[:, 1])
-        if self.in_transition:
+        if self.in_transition or np.array_equal(goal, self._goal):
             return
         self.last_report = self.safety.check(self._command_to_targets(goal), self.data.qpos)
         if self.last_report.ok:
@@ -383,8 +383,10 @@ class LocoManRobot:
             if self.in_transition:
                 self._advance_transition()
             else:
-                self._command = step_command(self._command, self._goal, self._control_dt, self.config.smoothing)
-                self._targets = self._command_to_targets(self._command)
+                command = step_command(self._command, self._goal, self._control_dt, self.config.smoothing)
+                if not np.array_equal(command, self._command):
+                    self._command = command
+                    self._targets = self._command_to_targets(command)
             self.controller.apply(self.data, self.controller.compute(self.data, self._targets))
         mujoco.mj_step2(self.model, self.data)
         self._tick += 1
