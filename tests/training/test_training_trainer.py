@@ -6,12 +6,13 @@ import math
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from h2l_train_helpers import TinyPolicy, make_dataset, tiny_config
 
 from human2locoman.training import checkpoint as ckpt
-from human2locoman.training.trainer import Trainer, TrainingDivergedError, select_embodiments
+from human2locoman.training.trainer import CoTrainBatches, Trainer, TrainingDivergedError, select_embodiments
 
 NO_VAL = {"chunk_size": 4, "image_sizes": {"main": [16, 32], "wrist": [16, 16]}, "val_fraction": 0.0}
 
@@ -99,16 +100,40 @@ def test_validation_best_checkpoint_and_tensorboard(tmp_path: Path) -> None:
     assert expected | {f"train/loss/locoman_unimanual_left/{m}" for m in ("body", "eef", "gripper")} <= tags
 
 
-def test_co_training_on_human_and_robot_data(tmp_path: Path) -> None:
+@pytest.mark.parametrize("cotrain", [False, True])
+def test_co_training_on_human_and_robot_data(tmp_path: Path, cotrain: bool) -> None:
     human = make_dataset(tmp_path, "human_bimanual", episodes=3, length=8)
     robot = make_dataset(tmp_path, "locoman_bimanual", episodes=3, length=8, seed=1)
     run = tmp_path / "run"
-    Trainer(tiny_config(steps=6, embodiments=None), [human, robot], run, progress=False).fit()
+    Trainer(tiny_config(steps=6, embodiments=None, cotrain=cotrain), [human, robot], run, progress=False).fit()
     meta = ckpt.read_meta(run / "checkpoints" / "last")
     assert sorted(meta.embodiments) == ["human_bimanual", "locoman_bimanual"]
     assert sorted(meta.statistics["embodiments"]) == ["human_bimanual", "locoman_bimanual"]
     policy, _ = ckpt.load_policy(run / "checkpoints" / "last")
     assert sorted(policy.tokenizers) == ["human_bimanual", "locoman_bimanual"]
+
+
+def test_cotrain_batches_mix_embodiments_and_split_evenly_over_ranks(tmp_path: Path) -> None:
+    from human2locoman.data.dataset import DataConfig
+    from human2locoman.data.loader import build_loaders
+    from human2locoman.training.config import from_dict
+    from human2locoman.training.distributed import DistContext
+
+    dirs = [make_dataset(tmp_path, "human_unimanual_left", 2, 6), make_dataset(tmp_path, "locoman_bimanual", 2, 6)]
+    dataset = build_loaders(dirs, from_dict(DataConfig, NO_VAL), 4, 0, 0, progress=False).train_dataset
+    owner = np.array([r.embodiment for r in dataset.records])[dataset.sample_episodes()]
+
+    def take(start: int, count: int, rank: int = 0, world: int = 1) -> list[list[int]]:
+        batches = iter(CoTrainBatches(dataset, 8, seed=5, start_step=start, context=DistContext(rank, world)))
+        return [[key.index for key in next(batches)] for _ in range(count)]
+
+    full = take(0, 4)
+    assert all(sorted(owner[b]) == ["human_unimanual_left"] * 4 + ["locoman_bimanual"] * 4 for b in full)
+    assert take(2, 2) == full[2:]  # a pure function of (seed, step): resumable anywhere
+    for step, batch in enumerate(full):
+        halves = take(step, 1, 0, 2)[0], take(step, 1, 1, 2)[0]
+        assert sorted(halves[0] + halves[1]) == sorted(batch)
+        assert sorted(owner[halves[0]]) == sorted(owner[halves[1]])  # same mix on every rank
 
 
 def test_body_selectors_pick_the_embodiments_present(tmp_path: Path) -> None:

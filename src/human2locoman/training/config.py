@@ -98,6 +98,8 @@ class TrainConfig:
 
     ``embodiments`` restricts training to the listed selectors, each an embodiment name or a body
     (``human`` | ``locoman``: all its embodiments); None trains on every embodiment in the data.
+    ``cotrain`` puts every embodiment in every step's batch (``batch_size`` split evenly) instead of
+    one embodiment per batch drawn by the data's sampler.
     ``trunk_dropout`` is written into the model config's ``trunk_dropout`` key. Intervals are in steps;
     ``eval_batches`` fixes the validation subset (the first N validation batches).
     """
@@ -107,6 +109,7 @@ class TrainConfig:
     optimizer: OptimizerConfig = field(default_factory=OptimizerConfig)
     init: InitConfig = field(default_factory=InitConfig)
     embodiments: list[str] | None = None
+    cotrain: bool = False
     trunk_dropout: float = 0.1
     batch_size: int = 16
     steps: int = 1000
@@ -140,8 +143,9 @@ class TrainConfig:
             raise ConfigError(f"seed must be an integer, got {self.seed!r}")
         _check_choice("precision", self.precision, typing.get_args(Precision))
         _check_choice("device", self.device, typing.get_args(Device))
-        if not isinstance(self.channels_last, bool):
-            raise ConfigError(f"channels_last must be true or false, got {self.channels_last!r}")
+        for name in ("channels_last", "cotrain"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{name} must be true or false, got {getattr(self, name)!r}")
 
     def to_dict(self) -> dict[str, Any]:
         """A plain, JSON/YAML-ready mapping; ``from_dict(cfg.to_dict()) == cfg``."""

@@ -1,7 +1,8 @@
 """The trainer: one loop for scratch, pretraining, finetuning (``init``) and co-training, 1 or N processes.
 
 Batch order is a pure function of ``(seed, step)``: step ``s`` takes batch ``s % n`` of sampler epoch
-``s // n`` (``n`` batches per epoch), and every rank takes its slice of that global batch. With the
+``s // n`` (``n`` batches per epoch, each of one embodiment), or with ``cotrain`` a batch of every
+embodiment drawn from ``(seed, s)``; every rank takes its slice of that global batch. With the
 model, optimizer and RNG states restored from ``checkpoints/last``, a resumed run repeats the loss
 curve of an uninterrupted one.
 """
@@ -23,7 +24,7 @@ import torch
 from torch import Tensor, nn
 from torch.utils.data import DataLoader, Sampler
 
-from human2locoman.data.dataset import DataConfig, SampleKey
+from human2locoman.data.dataset import DataConfig, EpisodeDataset, SampleKey
 from human2locoman.data.episode import EpisodeFile, list_episodes
 from human2locoman.data.loader import Loaders, build_loaders
 from human2locoman.data.sampler import EmbodimentBatchSampler
@@ -57,7 +58,7 @@ class TrainingDivergedError(UserError):
 
 @dataclass
 class TrainResult:
-    """What a run did: per-step training losses (index = step), validation losses by step, best."""
+    """What a run did: training losses of steps start_step+1.., validation losses by step, the best one."""
 
     start_step: int
     steps: int
@@ -87,6 +88,36 @@ class StepBatches(Sampler[list[SampleKey]]):
                 if position >= skip:
                     yield dist_utils.rank_slice(batch, self.context)
             epoch, skip = epoch + 1, 0
+
+
+class CoTrainBatches(Sampler[list[SampleKey]]):
+    """Infinite co-training batches: every step holds ``batch_size / E`` samples of each of the E
+    embodiments, drawn uniformly from ``(seed, step)``; each rank takes its slice of every sub-batch,
+    so all ranks see the same mix and DDP's gradient average equals the one-process gradient."""
+
+    def __init__(
+        self, dataset: EpisodeDataset, batch_size: int, seed: int, start_step: int, context: dist_utils.DistContext
+    ) -> None:
+        names = np.array([r.embodiment for r in dataset.records])[dataset.sample_episodes()]
+        self.groups = [np.flatnonzero(names == name) for name in dataset.embodiments]
+        if batch_size % (len(self.groups) * context.world_size):
+            raise ConfigError(
+                f"cotrain: batch_size {batch_size} must be divisible by {len(self.groups)} embodiments x "
+                f"{context.world_size} processes"
+            )
+        self.share = batch_size // len(self.groups)
+        self.seed, self.start_step, self.context = seed, start_step, context
+
+    def __iter__(self) -> Iterator[list[SampleKey]]:
+        step = self.start_step
+        while True:
+            rng = np.random.default_rng([self.seed, step])
+            batch: list[SampleKey] = []
+            for group in self.groups:
+                picks = group[rng.integers(0, len(group), self.share)]
+                batch += dist_utils.rank_slice([SampleKey(int(i), step) for i in picks], self.context)
+            yield batch
+            step += 1
 
 
 def select_embodiments(selectors: Sequence[str] | None, dirs: Sequence[Path], registry: Registry) -> list[str] | None:
@@ -218,9 +249,15 @@ class Trainer:
         sampler = loaders.train.batch_sampler
         if not isinstance(sampler, EmbodimentBatchSampler):
             raise TypeError(f"expected an EmbodimentBatchSampler, got {type(sampler).__name__}")
+        c = self.config
+        batches: Sampler[list[SampleKey]] = (
+            CoTrainBatches(loaders.train_dataset, c.batch_size, c.seed, start_step, self.context)
+            if c.cotrain
+            else StepBatches(sampler, start_step, self.context)
+        )
         loader = DataLoader(
             loaders.train_dataset,
-            batch_sampler=StepBatches(sampler, start_step, self.context),
+            batch_sampler=batches,
             collate_fn=loaders.train.collate_fn,
             num_workers=self.config.num_workers,
             worker_init_fn=loaders.train.worker_init_fn,
@@ -294,7 +331,6 @@ class Trainer:
                     "resume: RNG states saved for %d processes, not %d; reseeded", len(rng_states), context.world_size
                 )
         validation = self._validation_batches(loaders)
-        evaluate = loaders.val is not None
         window_start, window_steps = time.perf_counter(), 0
         with RunLogger(self.run_dir, start_step, c.steps, enabled=context.is_main, progress=self.progress) as run_log:
             run_log.message(
@@ -302,30 +338,25 @@ class Trainer:
                 f"batch {c.batch_size}, {self.precision.name} on {device}, {context.world_size} process(es)"
             )
             for step in range(start_step, c.steps):
-                batch = _to_device(next(batches), device)
-                loss, info = self._train_step(model, optimizer, batch)
+                loss, info = self._train_step(model, optimizer, _to_device(next(batches), device))
                 if not math.isfinite(loss):
                     self._diverged(step, run_log)
-                done = step + 1
-                window_steps += 1
+                done, window_steps = step + 1, window_steps + 1
                 result.losses.append(loss)
                 val_loss = None
-                if evaluate and (done % c.eval_every == 0 or done == c.steps):
-                    val_loss = self._validate(policy, loaders, validation)
-                    result.val_losses[done] = val_loss
+                if loaders.val is not None and (done % c.eval_every == 0 or done == c.steps):
+                    val_loss = result.val_losses[done] = self._validate(policy, loaders, validation)
                     run_log.scalars(done, {"val/loss": val_loss})
-                    if best is None or val_loss < best:
-                        best = result.best_val_loss = val_loss
-                        self._save(BEST, policy, None, loaders, done, best, val_loss)
+                    if result.best_val_loss is None or val_loss < result.best_val_loss:
+                        result.best_val_loss = val_loss
+                        self._save(BEST, policy, None, loaders, done, val_loss, val_loss)
                 if done % c.log_every == 0 or done == c.steps:
-                    elapsed = time.perf_counter() - window_start
-                    rate = window_steps * c.batch_size / max(elapsed, 1e-9)
-                    run_log.scalars(
-                        done, {**info, "lr": optimizer.param_groups[0]["lr"], "samples_per_s": rate}, "train/"
-                    )
+                    rate = window_steps * c.batch_size / max(time.perf_counter() - window_start, 1e-9)
+                    lr = optimizer.param_groups[0]["lr"]
+                    run_log.scalars(done, {**info, "lr": lr, "samples_per_s": rate}, "train/")
                     window_start, window_steps = time.perf_counter(), 0
                 if done % c.checkpoint_every == 0 or done == c.steps:
-                    self._save(LAST, policy, optimizer, loaders, done, best, val_loss)
+                    self._save(LAST, policy, optimizer, loaders, done, result.best_val_loss, val_loss)
                 run_log.advance(loss, val_loss)
         return result
 
@@ -342,9 +373,8 @@ class Trainer:
         if self.config.optimizer.grad_clip is not None:
             torch.nn.utils.clip_grad_norm_(model.parameters(), self.config.optimizer.grad_clip)
         optimizer.step()
-        return dist_utils.sum_across_ranks([float(loss.detach())], self.context, self.device)[
-            0
-        ] / self.context.world_size, info
+        total = dist_utils.sum_across_ranks([float(loss.detach())], self.context, self.device)[0]
+        return total / self.context.world_size, info
 
     @torch.no_grad()
     def _validate(self, policy: Policy, loaders: Loaders, indices: Sequence[int]) -> float:

@@ -4,6 +4,7 @@ description: ""
 model: {name: mxt, config: {}}
 optimizer: {lr: 5.0e-5, weight_decay: 1.0e-4, grad_clip: null}
 trunk_dropout: 0.1
+cotrain: false
 seed: 0
 eval_every: 1000
 eval_batches: 8
