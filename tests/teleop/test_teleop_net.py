@@ -5,16 +5,21 @@ from __future__ import annotations
 import json
 import time
 
+import cv2
 import numpy as np
 import pytest
 import zmq
 
+from human2locoman.embodiments import get_embodiment
 from human2locoman.errors import ConfigError
+from human2locoman.teleop.loop import LoopConfig, TeleopLoop
+from human2locoman.teleop.mapping import RobotMapper
 from human2locoman.teleop.net import ListenerConfig, MessageGate, is_local_host
+from human2locoman.teleop.robots import KinematicRobot
 from human2locoman.teleop.sources.avp import AVPSource, FakeVisionPro, HandUpdate, frame_to_hand_update
 from human2locoman.teleop.sources.base import HandHold
-from human2locoman.teleop.sources.scripted import SwayOperator
-from human2locoman.teleop.sources.vuer import VuerListener
+from human2locoman.teleop.sources.scripted import ScriptedSource, SwayOperator
+from human2locoman.teleop.sources.vuer import ViewPublisher, VuerListener
 from human2locoman.teleop.xr import zup_pose_to_yup
 
 
@@ -98,3 +103,29 @@ def test_vuer_listener_takes_events_drops_garbage_and_enforces_its_token() -> No
     assert (stats.accepted, stats.unauthorized, stats.malformed, stats.out_of_order) == (1, 2, 1, 1)
     frame = listener.poll()
     assert frame is not None and np.isclose(frame.time, 0.1)
+
+
+def test_the_first_person_view_is_streamed_back_as_jpeg() -> None:
+    publisher = ViewPublisher(ListenerConfig(port=0))
+    subscriber = zmq.Context.instance().socket(zmq.SUB)
+    subscriber.setsockopt(zmq.LINGER, 0)
+    subscriber.setsockopt(zmq.SUBSCRIBE, b"")
+    subscriber.connect(f"tcp://127.0.0.1:{publisher.port}")
+    robot = KinematicRobot(get_embodiment("locoman_bimanual"), image_size=(24, 64))
+    loop = TeleopLoop(
+        ScriptedSource(SwayOperator(), fps=60.0), robot, RobotMapper("bimanual"), ("right", "left"),
+        LoopConfig(auto_start=True), views=[publisher],
+    )  # fmt: skip
+    try:
+        received = None
+        for k in range(200):
+            loop.tick(k / 60.0)
+            if subscriber.poll(10):
+                received = subscriber.recv()
+                break
+    finally:
+        subscriber.close()
+        publisher.close()
+    assert received is not None, "no view arrived (slow joiner for 200 ticks)"
+    image = cv2.imdecode(np.frombuffer(received, dtype=np.uint8), cv2.IMREAD_COLOR)
+    assert image.shape == (24, 64, 3)

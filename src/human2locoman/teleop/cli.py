@@ -53,6 +53,9 @@ def _add_session_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--full-resolution", action="store_true", help="render 480x1280 main / 480x640 wrist")
     parser.add_argument("--raw-images", action="store_true", help="store raw frames instead of JPEG")
     parser.add_argument("--view", type=Path, default=None, help="save the first-person view to this video file")
+    parser.add_argument(
+        "--view-port", type=int, default=None, help="stream the first-person view (JPEG, ZeroMQ PUB) to the Vuer bridge"
+    )
 
 
 def teleop_command(args: argparse.Namespace) -> int:
@@ -88,11 +91,17 @@ def _run_session(args: argparse.Namespace, body: str) -> int:
         origin: Any = _make_source(args)
         source = StreamRecorder(origin, args.record_stream) if args.record_stream is not None else origin
         resources.callback(source.close)
-        view = None
+        views: list[Any] = []
         if args.view is not None:
-            view = _VideoView(args.view, args.fps)
+            views.append(_VideoView(args.view, args.fps))
+        if args.view_port is not None:
+            from human2locoman.teleop.net import ListenerConfig
+            from human2locoman.teleop.sources.vuer import ViewPublisher
+
+            views.append(ViewPublisher(ListenerConfig(port=args.view_port, host=args.vuer_host, token=args.token)))
+        for view in views:
             resources.callback(view.close)
-        loop = TeleopLoop(source, robot, mapper, active_hands(mode), config, recorder, view=view)
+        loop = TeleopLoop(source, robot, mapper, active_hands(mode), config, recorder, views=views)
         LOG.info("%s: %s source, %s mode, episodes to %s", embodiment.name, args.source, mode, args.out)
         loop.run(realtime=args.realtime or not scripted, stop=(lambda: origin.finished) if scripted else None)
     LOG.info("saved %d episode(s) in %s", len(loop.saved), args.out)
@@ -136,7 +145,7 @@ def _make_robot(args: argparse.Namespace, body: str, mode: str) -> Any:
 
 
 class _VideoView:
-    """Saves the first-person view locally (our sources cannot stream video back to a headset)."""
+    """Saves the first-person view to a video file."""
 
     def __init__(self, path: Path, fps: float) -> None:
         import imageio.v2 as imageio

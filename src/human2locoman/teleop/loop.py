@@ -7,7 +7,8 @@ One :meth:`TeleopLoop.tick` per control period (the episode rate, 60 Hz by defau
    pause / resume (start again, re-anchored at the current command), reset-and-save, discard;
 3. while recording with a healthy stream and a new frame, map it (eq. 1); anything else, or a
    non-finite result, holds the last safe target;
-4. step the robot, which runs its own safety checks, smoothing and whole-body controller, and record
+4. step the robot, which runs its own safety checks, smoothing and whole-body controller, hand its
+   first-person (main) view to the ``views`` (streamed back to the headset, saved), and record
    ``(observation the command was computed from, the command the robot accepted)``; the accepted
    command is the next "last safe target".
 
@@ -20,7 +21,7 @@ from __future__ import annotations
 import enum
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -90,7 +91,7 @@ class TeleopLoop:
         config: LoopConfig | None = None,
         recorder: EpisodeRecorder | None = None,
         gestures: GestureDetector | None = None,
-        view: Callable[[np.ndarray], None] | None = None,
+        views: Sequence[Callable[[np.ndarray], None]] = (),
     ) -> None:
         self.config = config or LoopConfig()
         self.source = source
@@ -98,7 +99,7 @@ class TeleopLoop:
         self.mapper = mapper
         self.recorder = recorder
         self.gestures = gestures or GestureDetector()
-        self.view = view
+        self.views = tuple(views)
         self.watchdog = Watchdog(hands, self.config.watchdog_s)
         self.phase = Phase.WAITING
         self.saved: list[Path] = []
@@ -137,8 +138,8 @@ class TeleopLoop:
         observed = self._observation
         self._observation = self.robot.step(target)
         self._hold = self.robot.accepted_command()
-        if self.view is not None:
-            self.view(self._observation["images"]["main"])
+        for show in self.views:
+            show(self._observation["images"]["main"])
         if self.phase is Phase.RECORDING and self.recorder is not None:
             self.recorder.add(observed, self._hold, unified)
             self._episode_steps += 1

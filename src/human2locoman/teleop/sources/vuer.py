@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import zmq
 
+from human2locoman.data.episode import encode_jpeg
 from human2locoman.errors import ConfigError, MessageError
 from human2locoman.teleop.net import ListenerConfig, MessageGate, MessageStats
 from human2locoman.teleop.sources.base import HandHold, LatestFrame
@@ -216,3 +217,31 @@ class VuerListener:
                 self.source.gate.reject("malformed", f"{len(parts)} message frames, expected the event alone")
                 continue
             self.source.push(parts[0])
+
+
+class ViewPublisher:
+    """Streams the first-person view back toward the headset: each image ``(H, W, 3)`` uint8 RGB goes out
+    as one JPEG message on a ZeroMQ PUB socket bound per ``config`` (the bridge forwards it to Vuer)."""
+
+    def __init__(self, config: ListenerConfig, jpeg_quality: int = 80) -> None:
+        if not 1 <= jpeg_quality <= 100:
+            raise ConfigError(f"view jpeg_quality must be in 1..100, got {jpeg_quality}")
+        self.jpeg_quality = jpeg_quality
+        self._socket: zmq.Socket[bytes] = zmq.Context.instance().socket(zmq.PUB)
+        self._socket.setsockopt(zmq.LINGER, 0)
+        self._socket.setsockopt(zmq.SNDHWM, 2)
+        try:
+            if config.port == 0:
+                self.port: int = self._socket.bind_to_random_port(f"tcp://{config.host}")
+            else:
+                self._socket.bind(f"tcp://{config.host}:{config.port}")
+                self.port = config.port
+        except zmq.ZMQError as exc:
+            self._socket.close()
+            raise ConfigError(f"view publisher: cannot bind {config.host}:{config.port} ({exc})") from None
+
+    def __call__(self, image: np.ndarray) -> None:
+        self._socket.send(encode_jpeg(np.ascontiguousarray(image), self.jpeg_quality).tobytes(), zmq.NOBLOCK)
+
+    def close(self) -> None:
+        self._socket.close()
