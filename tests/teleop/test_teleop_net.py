@@ -16,11 +16,17 @@ from human2locoman.teleop.loop import LoopConfig, TeleopLoop
 from human2locoman.teleop.mapping import RobotMapper
 from human2locoman.teleop.net import ListenerConfig, MessageGate, is_local_host
 from human2locoman.teleop.robots import KinematicRobot
-from human2locoman.teleop.sources.avp import AVPSource, FakeVisionPro, HandUpdate, frame_to_hand_update
+from human2locoman.teleop.sources.avp import (
+    AVPSource,
+    FakeVisionPro,
+    HandUpdate,
+    frame_to_hand_update,
+    hand_update_to_frame,
+)
 from human2locoman.teleop.sources.base import HandHold
 from human2locoman.teleop.sources.scripted import ScriptedSource, SwayOperator
 from human2locoman.teleop.sources.vuer import ViewPublisher, VuerListener
-from human2locoman.teleop.xr import zup_pose_to_yup
+from human2locoman.teleop.xr import zup_points_to_yup, zup_pose_to_yup
 
 
 def test_listeners_bind_locally_unless_told_and_need_a_token_elsewhere() -> None:
@@ -38,8 +44,6 @@ def test_the_gate_never_raises_and_counts_each_reason() -> None:
     hands = HandHold()
 
     def parse(raw: bytes | str):
-        from human2locoman.teleop.sources.avp import hand_update_to_frame
-
         return hand_update_to_frame(HandUpdate.FromString(raw), 1.0, hands)
 
     for _ in range(200):
@@ -73,7 +77,7 @@ def vuer_json(t: float) -> str:
     frame = SwayOperator().frame(t)
     value = {"camera": {"matrix": zup_pose_to_yup(frame.head).T.reshape(-1).tolist()}}
     value["rightHand"] = zup_pose_to_yup(frame.right_wrist).T.reshape(-1).tolist()
-    value["rightLandmarks"] = (frame.right_landmarks @ np.eye(3)).tolist()
+    value["rightLandmarks"] = zup_points_to_yup(frame.right_landmarks).tolist()
     return json.dumps({"value": value, "ts": t * 1000.0})
 
 
