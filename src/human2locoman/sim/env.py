@@ -53,7 +53,7 @@ class Agent(Protocol):
 
     def reset(self, mode: str, rng: np.random.Generator) -> None: ...
 
-    def set_target(self, command: np.ndarray) -> None: ...
+    def set_target(self, command: np.ndarray) -> Any: ...
 
     def step(self) -> None: ...
 
@@ -120,9 +120,7 @@ class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
         self.data = mujoco.MjData(self.model)
         self.agent: Agent = self._make_agent()
         self.cameras = CameraRig(self.model, self.config.render)
-        self._substeps_per_step = Fraction(self.config.physics_hz).limit_denominator(10**6) / Fraction(
-            self.config.fps
-        ).limit_denominator(10**6)
+        self._substeps_per_step = Fraction(self.config.physics_hz / self.config.fps).limit_denominator(1000)
         self._steps = 0
         self.observation_space = self._observation_space()
         low = np.concatenate([np.tile([-POSITION_LIMIT] * 3 + [-np.pi] * 3, 3), [GRIPPER_LIMITS[0]] * 2])
@@ -151,18 +149,24 @@ class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
         return self.observation(), self._info(0)
 
     def step(self, command: np.ndarray) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
-        """Track ``command (20,)`` for one data step (``physics_hz / fps`` physics steps)."""
+        """Track ``command (20,)`` for one data step (``physics_hz / fps`` physics steps).
+
+        ``info``: ``time`` (s), ``physics_steps``, ``embodiment`` and, for the robot, ``safety`` (the
+        safety filter's report on this command; a rejected command leaves the previous one tracked)."""
         target = np.asarray(command, dtype=np.float64)
         if target.shape != (COMMAND_DIM,) or not np.all(np.isfinite(target)):
             raise CommandError(f"command must be {COMMAND_DIM} finite values, got shape {target.shape}")
-        self.agent.set_target(target)
+        report = self.agent.set_target(target)
         substeps = self._substeps(self._steps)
         for _ in range(substeps):
             self.agent.step()
         self._steps += 1
         limit = self.config.max_episode_steps
         truncated = limit is not None and self._steps >= limit
-        return self.observation(), 0.0, False, truncated, self._info(substeps)
+        info = self._info(substeps)
+        if report is not None:
+            info["safety"] = report
+        return self.observation(), 0.0, False, truncated, info
 
     def observation(self) -> dict[str, Any]:
         """The schema's modalities for this embodiment, now."""

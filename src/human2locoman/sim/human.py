@@ -23,8 +23,11 @@ from human2locoman.teleop.xr import UnifiedFrame
 
 HANDS = ("right", "left")
 NUM_LANDMARKS = 25
-FINGER_CLOSURE: dict[str, tuple[float, float]] = {"index_curl": (0.0, 1.8), "thumb_flex": (1.0, 0.1)}
-"""Joint angle (rad) of each actuated finger at closure 0 (open) and 1 (tips touching)."""
+FINGER_CLOSURE: dict[str, tuple[float, float]] = {"index": (0.0, 1.8), "thumb": (1.0, 0.1)}
+"""Joint angle (rad) of each actuated finger (joint ``<hand>_<finger>_joint``) at closure 0 (open) and 1
+(tips touching)."""
+MIRROR_Y = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+"""A left-hand xyz+rpy pose times this is the mirrored right-hand pose."""
 CLOSURE_SAMPLES = 41
 TORSO_OFFSET = np.array([-0.08, 0.0, -0.3])
 """Torso (visual only) relative to the head, in the head's level frame."""
@@ -32,27 +35,33 @@ TORSO_OFFSET = np.array([-0.08, 0.0, -0.3])
 
 @dataclass(frozen=True)
 class HumanConfig:
-    """Reset posture of the demonstrator and its randomisation (uniform, +- each range)."""
+    """Reset posture of the demonstrator and its randomisation (uniform, +- each range).
+
+    ``reach_wrist`` (active hands) and ``idle_wrist`` (the other hand in unimanual modes) are left-hand
+    xyz+rpy poses in the unified frame; the right hand mirrors them. ``pinch`` maps the thumb-index
+    distance to the gripper scale (the teleoperation mapping).
+    """
 
     head_height: float = 1.55
     head_pitch: float = 0.6
     position_range: float = 0.01
     pitch_range: float = 0.03
     yaw_range: float = 0.03
-    wrist_forward: float = 0.4
-    wrist_side: float = 0.17
-    wrist_drop: float = 0.5
-    wrist_pitch: float = 0.5
+    reach_wrist: tuple[float, ...] = (0.4, 0.17, -0.5, 0.0, 0.5, 0.0)
+    idle_wrist: tuple[float, ...] = (0.05, 0.3, -0.75, 0.0, 1.2, 0.0)
     pinch: MappingConfig = field(default_factory=MappingConfig)
 
     def __post_init__(self) -> None:
-        for name in ("head_height", "position_range", "pitch_range", "yaw_range", "wrist_forward", "wrist_drop"):
+        for name in ("head_height", "position_range", "pitch_range", "yaw_range"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
                 raise ConfigError(f"human.{name} must be finite and >= 0, got {value}")
-        for name in ("head_pitch", "wrist_side", "wrist_pitch"):
-            if not np.isfinite(getattr(self, name)):
-                raise ConfigError(f"human.{name} must be finite")
+        if not np.isfinite(self.head_pitch):
+            raise ConfigError(f"human.head_pitch must be finite, got {self.head_pitch}")
+        for name in ("reach_wrist", "idle_wrist"):
+            pose = getattr(self, name)
+            if len(pose) != 6 or not np.all(np.isfinite(pose)):
+                raise ConfigError(f"human.{name} must be 6 finite values (xyz rpy), got {pose}")
 
 
 @dataclass(frozen=True)
@@ -92,10 +101,10 @@ class HumanDemonstrator:
         self._hand_body = [model.body(f"{hand}_hand").id for hand in HANDS]
         self._hand_qpos = [model.joint(f"{hand}_hand_free").qposadr[0] for hand in HANDS]
         self._hand_qvel = [model.joint(f"{hand}_hand_free").dofadr[0] for hand in HANDS]
-        self._finger_qpos = {(hand, j): model.joint(f"{hand}_{j}").qposadr[0] for hand in HANDS for j in FINGER_CLOSURE}
-        self._servo = {
-            (hand, j): model.actuator(f"{hand}_{j.split('_')[0]}_servo").id for hand in HANDS for j in FINGER_CLOSURE
+        self._finger_qpos = {
+            (hand, f): model.joint(f"{hand}_{f}_joint").qposadr[0] for hand in HANDS for f in FINGER_CLOSURE
         }
+        self._servo = {(hand, f): model.actuator(f"{hand}_{f}_servo").id for hand in HANDS for f in FINGER_CLOSURE}
         self._tips = np.array([[model.site(f"{hand}_{f}_tip").id for f in ("thumb", "index")] for hand in HANDS])
         self._landmarks = np.array([[model.site(f"{hand}_lm{k}").id for k in range(NUM_LANDMARKS)] for hand in HANDS])
         self._closure, self._closure_distance, self._pinch_midpoint = self._closure_table()
@@ -139,13 +148,8 @@ class HumanDemonstrator:
         command = np.zeros(20)
         command[0:6] = self._reset_head
         for i, hand in enumerate(HANDS):
-            side = 1.0 if hand == "left" else -1.0
-            active = self.mode in ("bimanual", f"unimanual-{hand}")
-            if active:
-                pose = [cfg.wrist_forward, side * cfg.wrist_side, -cfg.wrist_drop, 0.0, cfg.wrist_pitch, 0.0]
-            else:
-                pose = [0.05, side * 0.3, -0.75, 0.0, 1.2, 0.0]
-            command[6 + 6 * i : 12 + 6 * i] = pose
+            pose = np.array(cfg.reach_wrist if self.mode in ("bimanual", f"unimanual-{hand}") else cfg.idle_wrist)
+            command[6 + 6 * i : 12 + 6 * i] = pose if hand == "left" else pose * MIRROR_Y
             command[18 + i] = cfg.pinch.gripper_open_rad
         return command
 
@@ -163,8 +167,8 @@ class HumanDemonstrator:
             self.data.mocap_pos[self._wrist_mocap[i]] = wrist[:3, 3]
             self.data.mocap_quat[self._wrist_mocap[i]] = geometry.matrix_to_quat(wrist[:3, :3])
             closure = self.closure_for_grasp(float(command[18 + i]))
-            for joint, (open_angle, closed_angle) in FINGER_CLOSURE.items():
-                self.data.ctrl[self._servo[(hand, joint)]] = open_angle + closure * (closed_angle - open_angle)
+            for finger, (open_angle, closed_angle) in FINGER_CLOSURE.items():
+                self.data.ctrl[self._servo[(hand, finger)]] = open_angle + closure * (closed_angle - open_angle)
 
     def step(self) -> None:
         """One physics step."""
@@ -214,8 +218,8 @@ class HumanDemonstrator:
         distance = np.empty_like(closure)
         midpoint = np.empty((CLOSURE_SAMPLES, len(HANDS), 3))
         for k, c in enumerate(closure):
-            for (_, joint), adr in self._finger_qpos.items():
-                open_angle, closed_angle = FINGER_CLOSURE[joint]
+            for (_, finger), adr in self._finger_qpos.items():
+                open_angle, closed_angle = FINGER_CLOSURE[finger]
                 scratch.qpos[adr] = open_angle + c * (closed_angle - open_angle)
             mujoco.mj_kinematics(self.model, scratch)
             tips = scratch.site_xpos[self._tips]

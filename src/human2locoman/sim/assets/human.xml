@@ -56,7 +56,7 @@
       <camera name="main_right" pos="0.04 -0.03 0" xyaxes="0 -1 0 0 0 1" fovy="104.8"/>
       <site name="head_site" pos="0 0 0" size="0.01" group="5"/>
     </body>
-    <body name="torso" mocap="true" pos="-0.08 0 1.25">
+    <body name="torso" mocap="true" pos="-0.08 0 1.2">
       <geom name="neck" class="human_body" size="0.04" fromto="0 0 0.22 0 0 0.12" rgba="0.87 0.68 0.56 1"/>
       <geom name="chest" class="human_body" size="0.13" fromto="0 -0.09 0 0 0.09 0"/>
       <geom name="belly" class="human_body" size="0.12" fromto="0 0 -0.05 0 0 -0.35"/>
@@ -95,7 +95,7 @@
       <site name="right_lm23" class="landmark" pos="0.1382 -0.031 -0.025"/>
       <site name="right_lm24" class="landmark" pos="0.1462 -0.031 -0.04"/>
       <body name="right_index" pos="0.095 0.029 0">
-        <joint name="right_index_curl" class="finger" range="0 2.2"/>
+        <joint name="right_index_joint" class="finger" range="0 2.2"/>
         <geom name="right_index_proximal" type="capsule" size="0.0085" fromto="0 0 0 0.04 0 0"/>
         <geom name="right_index_distal" type="capsule" size="0.0078" fromto="0.04 0 0 0.066 0 -0.008"/>
         <geom name="right_index_pad" class="pad" size="0.009 0.0075 0.0025" pos="0.058 0 -0.0125" euler="0 -0.3 0"/>
@@ -106,7 +106,7 @@
         <site name="right_lm9" class="landmark" pos="0.07 0 -0.009"/>
       </body>
       <body name="right_thumb" pos="0.06 0.042 -0.008">
-        <joint name="right_thumb_flex" class="finger" range="-0.3 1.2"/>
+        <joint name="right_thumb_joint" class="finger" range="-0.3 1.2"/>
         <geom name="right_thumb_metacarpal" type="capsule" size="0.0105" fromto="0 0 0 0 -0.006 -0.028"/>
         <geom name="right_thumb_distal" type="capsule" size="0.009" fromto="0 -0.006 -0.028 0 -0.012 -0.05"/>
         <geom name="right_thumb_pad" class="pad" size="0.0025 0.0075 0.009" pos="0.0075 -0.012 -0.045"/>
@@ -151,7 +151,7 @@
       <site name="left_lm23" class="landmark" pos="0.1382 0.031 -0.025"/>
       <site name="left_lm24" class="landmark" pos="0.1462 0.031 -0.04"/>
       <body name="left_index" pos="0.095 -0.029 0">
-        <joint name="left_index_curl" class="finger" range="0 2.2"/>
+        <joint name="left_index_joint" class="finger" range="0 2.2"/>
         <geom name="left_index_proximal" type="capsule" size="0.0085" fromto="0 0 0 0.04 0 0"/>
         <geom name="left_index_distal" type="capsule" size="0.0078" fromto="0.04 0 0 0.066 0 -0.008"/>
         <geom name="left_index_pad" class="pad" size="0.009 0.0075 0.0025" pos="0.058 0 -0.0125" euler="0 -0.3 0"/>
@@ -162,7 +162,7 @@
         <site name="left_lm9" class="landmark" pos="0.07 -0 -0.009"/>
       </body>
       <body name="left_thumb" pos="0.06 -0.042 -0.008">
-        <joint name="left_thumb_flex" class="finger" range="-0.3 1.2"/>
+        <joint name="left_thumb_joint" class="finger" range="-0.3 1.2"/>
         <geom name="left_thumb_metacarpal" type="capsule" size="0.0105" fromto="0 -0 0 0 0.006 -0.028"/>
         <geom name="left_thumb_distal" type="capsule" size="0.009" fromto="0 0.006 -0.028 0 0.012 -0.05"/>
         <geom name="left_thumb_pad" class="pad" size="0.0025 0.0075 0.009" pos="0.0075 0.012 -0.045"/>
@@ -190,9 +190,9 @@
   </contact>
 
   <actuator>
-    <position name="right_index_servo" class="finger_servo" joint="right_index_curl" ctrlrange="0 2.2"/>
-    <position name="right_thumb_servo" class="finger_servo" joint="right_thumb_flex" ctrlrange="-0.3 1.2"/>
-    <position name="left_index_servo" class="finger_servo" joint="left_index_curl" ctrlrange="0 2.2"/>
-    <position name="left_thumb_servo" class="finger_servo" joint="left_thumb_flex" ctrlrange="-0.3 1.2"/>
+    <position name="right_index_servo" class="finger_servo" joint="right_index_joint" ctrlrange="0 2.2"/>
+    <position name="right_thumb_servo" class="finger_servo" joint="right_thumb_joint" ctrlrange="-0.3 1.2"/>
+    <position name="left_index_servo" class="finger_servo" joint="left_index_joint" ctrlrange="0 2.2"/>
+    <position name="left_thumb_servo" class="finger_servo" joint="left_thumb_joint" ctrlrange="-0.3 1.2"/>
   </actuator>
 </mujoco>
