@@ -114,3 +114,14 @@ def test_cli_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[s
     errors = capsys.readouterr().err.strip().splitlines()
     assert len(errors) == 3
     assert "--stream" in errors[0] and "missing.npz" in errors[1] and "bad.npz" in errors[2]
+
+
+def test_cli_teleoperates_from_a_vision_pro(tmp_path: Path) -> None:
+    scripted = ScriptedSource(SwayOperator(), fps=60.0)
+    with FakeVisionPro(scripted.frames, ListenerConfig(port=0), fps=60.0) as server:
+        args = teleop_args(tmp_path, "--episodes", "1", "--episode-s", "0.5", "--auto-start", "--fps", "30")
+        args[args.index("scripted")] = "avp"
+        assert main([*args, "--avp-ip", "127.0.0.1", "--avp-port", str(server.port)]) == 0
+    episode = read_episode(tmp_path / "episode_0.hdf5")
+    assert episode.length == 15 and episode.metadata["task"] == "toy"
+    assert np.ptp(episode.actions["eef"][:, 6]) > 0.001
