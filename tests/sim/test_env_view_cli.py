@@ -32,6 +32,36 @@ def test_view_writes_video_and_contact_sheet(tmp_path: Path, body: str, mode: st
     assert image.shape[0] > rows * 100 and image.shape[1] >= 4 * 320
 
 
+def test_view_opens_the_passive_viewer_when_a_display_exists(monkeypatch: pytest.MonkeyPatch) -> None:
+    import mujoco.viewer
+
+    opened: list[FakeViewer] = []
+
+    class FakeViewer:
+        def __init__(self, model: object, data: object) -> None:
+            self.data = data
+            self.syncs = 0
+            opened.append(self)
+
+        def __enter__(self) -> FakeViewer:
+            return self
+
+        def __exit__(self, *exc: object) -> None:
+            return None
+
+        def is_running(self) -> bool:
+            return self.syncs < 5
+
+        def sync(self) -> None:
+            self.syncs += 1
+
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setattr(mujoco.viewer, "launch_passive", FakeViewer)
+    assert main(["sim", "view", "--embodiment", "human", "--mode", "unimanual-right", "--seconds", "1"]) == 0
+    assert len(opened) == 1 and opened[0].syncs == 5
+    assert opened[0].data.time == pytest.approx(5 / 30.0, abs=0.0025), "one env step per viewer frame"
+
+
 def test_view_rejects_bad_options(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sim", "view", "--embodiment", "human", "--seconds", "0", "--out", str(tmp_path)]) == 2
     assert "--seconds" in capsys.readouterr().err
