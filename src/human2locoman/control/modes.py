@@ -101,6 +101,8 @@ class Keyframe:
     Targets are assembled from the nominal targets of named modes: the torso pose of ``torso``, the ground
     contacts of ``contacts``, the placed ``points`` (site names) at their positions in ``points_at``'s
     posture, manipulator joints of ``arm_posture``'s posture, and end-effector tracking where ``arms``.
+    With ``joint_space`` the servos alone move all 18 joints to ``arm_posture``'s posture (no whole-body
+    control: used where the contact set changes by the robot settling onto new supports).
     """
 
     duration: float
@@ -110,6 +112,7 @@ class Keyframe:
     points_at: str
     arm_posture: str
     arms: tuple[bool, bool]
+    joint_space: bool = False
 
 
 def _unimanual_keyframes(mode: str, seconds: float) -> list[Keyframe]:
@@ -133,8 +136,14 @@ def transition_keyframes(start: str, goal: str, seconds: float) -> list[Keyframe
         return []
     if start != "stance" and goal != "stance":
         return transition_keyframes(start, "stance", seconds) + transition_keyframes("stance", goal, seconds)
-    if goal == "bimanual" or start == "bimanual":
-        raise ConfigError("transitions to and from bimanual are not scripted yet; use reset(mode='bimanual')")
+    if start == "bimanual":
+        raise ConfigError("bimanual -> stance is not scripted (the robot cannot stand up from sitting); use reset")
+    if goal == "bimanual":
+        both = (True, True)
+        return [
+            Keyframe(2.5 * seconds, "bimanual", "bimanual", (), "bimanual", "bimanual", both, joint_space=True),
+            Keyframe(seconds, "bimanual", "bimanual", ("RR_foot", "RL_foot"), "bimanual", "bimanual", both),
+        ]
     if start == "stance":
         return _unimanual_keyframes(goal, seconds)
     spec = mode_spec(start)

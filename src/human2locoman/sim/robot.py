@@ -15,7 +15,7 @@ from human2locoman.control.kinematics import RobotLayout, robot_com
 from human2locoman.control.modes import TORSO_RPY_RANGE, Keyframe, ModeSpec, mode_spec, transition_keyframes
 from human2locoman.control.safety import SafetyFilter, SafetyReport
 from human2locoman.control.smoothing import step_command
-from human2locoman.control.wbc import WbcTargets, WholeBodyController
+from human2locoman.control.wbc import JointCommand, WbcTargets, WholeBodyController
 from human2locoman.errors import UserError
 
 ASSETS = Path(str(resources.files("human2locoman.sim") / "assets"))
@@ -177,6 +177,8 @@ class LocoManRobot:
         self._targets: WbcTargets | None = None
         self._keyframes: list[tuple[Keyframe, str]] = []
         self._segment: tuple[WbcTargets, WbcTargets, float, float] | None = None
+        self._segment_joints = np.zeros(18)
+        self._home: WbcTargets | None = None
 
     # ----------------------------------------------------------------------------------------- reset
     def reset(self, mode: str = "stance", rng: np.random.Generator | None = None) -> None:
@@ -199,6 +201,7 @@ class LocoManRobot:
         if rng is not None:
             targets = self._randomised(mode, targets, rng)
         self._targets = targets
+        self._home = nominal
         self._command = self._targets_to_command(targets)
         self._goal = self._command.copy()
         self.last_report = SafetyReport()
@@ -245,8 +248,9 @@ class LocoManRobot:
 
     # ------------------------------------------------------------------------------------- commands
     def default_command(self) -> np.ndarray:
-        """The current mode's nominal command ``(20,)`` in the unified frame."""
-        return self._targets_to_command(self._nominal_targets(self.mode))
+        """The current mode's nominal command ``(20,)`` in the unified frame (where the mode was entered)."""
+        assert self._home is not None, "call reset() first"
+        return self._targets_to_command(self._home)
 
     def set_target(self, command: np.ndarray) -> None:
         """Set the goal command ``(20,)``; rejected (previous goal kept, see ``last_report``) when unsafe."""
@@ -300,13 +304,14 @@ class LocoManRobot:
         self._keyframes = [(k, mode) for k in transition_keyframes(self.mode, mode, self.config.transition_seconds)]
 
     def _keyframe_targets(self, keyframe: Keyframe) -> WbcTargets:
+        """World targets of ``keyframe``, re-anchored to where the robot's ground contacts really are."""
         assert self._targets is not None
         lay, data = self.layout, self.data
         torso = self._nominal_targets(keyframe.torso)
-        contacts = mode_spec(keyframe.contacts).contacts
-        contact_sites = _site_targets(self.model, self.config.prefix, contacts)
-        previous = {int(s): p for s, p in zip(self._targets.contact_sites, self._targets.contact_pos, strict=True)}
-        contact_pos = np.array([previous.get(int(s), data.site_xpos[s]) for s in contact_sites])
+        contact_spec = mode_spec(keyframe.contacts)
+        contact_sites = _site_targets(self.model, self.config.prefix, contact_spec.contacts)
+        support_sites = _site_targets(self.model, self.config.prefix, contact_spec.supports)
+        contact_pos = data.site_xpos[contact_sites].copy().reshape(-1, 3)
         points_at = self._nominal_targets(keyframe.points_at)
         point_sites = _site_targets(self.model, self.config.prefix, keyframe.points)
         scratch = self._scratch
@@ -316,21 +321,40 @@ class LocoManRobot:
         mujoco.mj_kinematics(self.model, scratch)
         point_pos = scratch.site_xpos[point_sites].copy().reshape(-1, 3)
         posture = self._posture(keyframe.arm_posture).joints
-        arms = np.array(keyframe.arms)
-        return WbcTargets(
+        targets = WbcTargets(
             torso_pos=torso.torso_pos,
             torso_rot=torso.torso_rot,
             contact_sites=contact_sites,
-            contact_pos=contact_pos.reshape(-1, 3),
-            support_sites=_site_targets(self.model, self.config.prefix, mode_spec(keyframe.contacts).supports),
+            contact_pos=contact_pos,
+            support_sites=support_sites,
             point_sites=point_sites,
             point_pos=point_pos,
             eef_pos=points_at.eef_pos,
             eef_rot=points_at.eef_rot,
-            arm_active=arms,
+            arm_active=np.array(keyframe.arms),
             arm_posture=np.stack([posture[lay.arm_joints(0)], posture[lay.arm_joints(1)]]),
             grippers=self._targets.grippers.copy(),
         )
+        return _moved(targets, self._anchor(keyframe.contacts))
+
+    def _anchor(self, mode: str) -> np.ndarray:
+        """Planar move ``(4, 4)`` taking ``mode``'s nominal ground support onto the measured one."""
+        nominal = self._nominal_targets(mode)
+        sites = np.concatenate([nominal.contact_sites, nominal.support_sites])
+        scratch = self._scratch
+        scratch.qpos[:] = self.data.qpos
+        scratch.qpos[self.layout.base_qpos : self.layout.base_qpos + 7] = self._posture(mode).base
+        scratch.qpos[self.layout.joint_qpos] = self._posture(mode).joints
+        mujoco.mj_kinematics(self.model, scratch)
+        nominal_centre = scratch.site_xpos[sites].mean(axis=0)
+        measured_centre = self.data.site_xpos[sites].mean(axis=0)
+        trunk = self.layout.trunk_site
+        yaw = geometry.matrix_to_rpy(self.data.site_xmat[trunk].reshape(3, 3))[2]
+        nominal_yaw = geometry.matrix_to_rpy(nominal.torso_rot)[2]
+        rotation = geometry.rot_z(yaw - nominal_yaw)
+        move = geometry.make_pose(rotation, measured_centre - rotation @ nominal_centre)
+        move[2, 3] = 0.0
+        return move
 
     def _start_targets(self, goal: WbcTargets) -> WbcTargets:
         """The current state in ``goal``'s structure: where an interpolated segment starts."""
@@ -348,31 +372,32 @@ class LocoManRobot:
 
     def _advance_transition(self) -> None:
         if self._segment is None:
-            keyframe, mode = self._keyframes.pop(0)
+            keyframe, mode = self._keyframes[0]
             goal = self._keyframe_targets(keyframe)
             self._segment = (self._start_targets(goal), goal, 0.0, keyframe.duration)
-            if not self._keyframes:
-                self._finish_mode = mode
+            self._segment_joints = self.data.qpos[self.layout.joint_qpos].copy()
         start, goal, elapsed, duration = self._segment
+        keyframe, mode = self._keyframes[0]
         elapsed += self._control_dt
         s = 1.0 if duration <= 0.0 else min(1.0, elapsed / duration)
-        self._targets = _interpolate(start, goal, s * s * (3.0 - 2.0 * s))
+        s = s * s * (3.0 - 2.0 * s)
         self._segment = (start, goal, elapsed, duration)
-        if s >= 1.0:
+        if keyframe.joint_space:
+            self._targets = goal
+            joints = (1.0 - s) * self._segment_joints + s * self._posture(keyframe.arm_posture).joints
+            zero = np.zeros(len(joints))
+            self.controller.apply(self.data, JointCommand(joints, zero, zero, goal.grippers))
+        else:
+            self._targets = _interpolate(start, goal, s)
+            self.controller.apply(self.data, self.controller.compute(self.data, self._targets))
+        if elapsed >= duration:
+            self._keyframes.pop(0)
             self._segment = None
             if not self._keyframes:
-                self.mode = self._finish_mode
-                self._targets = self._nominal_like(self._targets)
+                self.mode = mode
+                self._home = self._targets.copy()
                 self._command = self._targets_to_command(self._targets)
                 self._goal = self._command.copy()
-
-    def _nominal_like(self, targets: WbcTargets) -> WbcTargets:
-        """``targets`` with the structure of the current mode's nominal targets (contacts held in place)."""
-        nominal = self._nominal_targets(self.mode)
-        nominal.contact_pos = targets.contact_pos
-        nominal.torso_pos, nominal.torso_rot = targets.torso_pos, targets.torso_rot
-        nominal.grippers = targets.grippers
-        return nominal
 
     # ------------------------------------------------------------------------------------------ step
     def step(self) -> None:
@@ -383,13 +408,17 @@ class LocoManRobot:
             if self.in_transition:
                 self._advance_transition()
             else:
-                command = step_command(self._command, self._goal, self._control_dt, self.config.smoothing)
-                if not np.array_equal(command, self._command):
-                    self._command = command
-                    self._targets = self._command_to_targets(command)
-            self.controller.apply(self.data, self.controller.compute(self.data, self._targets))
+                self._track_command()
         mujoco.mj_step2(self.model, self.data)
         self._tick += 1
+
+    def _track_command(self) -> None:
+        command = step_command(self._command, self._goal, self._control_dt, self.config.smoothing)
+        if not np.array_equal(command, self._command):
+            self._command = command
+            self._targets = self._command_to_targets(command)
+        assert self._targets is not None
+        self.controller.apply(self.data, self.controller.compute(self.data, self._targets))
 
     # ----------------------------------------------------------------------------------------- state
     def state(self) -> RobotState:
@@ -434,6 +463,18 @@ class LocoManRobot:
             eef_error=eef_error,
             gripper_error=np.abs(targets.grippers - gripper),
         )
+
+
+def _moved(targets: WbcTargets, move: np.ndarray) -> WbcTargets:
+    """``targets`` with torso, placed points and end effectors moved rigidly by ``move (4, 4)``."""
+    out = targets.copy()
+    rotation, shift = move[:3, :3], move[:3, 3]
+    out.torso_pos = rotation @ targets.torso_pos + shift
+    out.torso_rot = rotation @ targets.torso_rot
+    out.point_pos = targets.point_pos @ rotation.T + shift
+    out.eef_pos = targets.eef_pos @ rotation.T + shift
+    out.eef_rot = rotation @ targets.eef_rot
+    return out
 
 
 def _interpolate(start: WbcTargets, goal: WbcTargets, s: float) -> WbcTargets:
