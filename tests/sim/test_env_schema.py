@@ -160,6 +160,8 @@ def test_bad_commands_and_configs_are_user_errors() -> None:
         env.step(bad)
     with pytest.raises(ConfigError):
         env.reset(seed=0, options={"teleport": True})
+    with pytest.raises(ConfigError):
+        env.object_pose("no_such_object")
     assert env.step(env.default_command())[3] is False
     assert env.step(env.default_command())[3] is True, "max_episode_steps truncates"
     env.close()

@@ -14,7 +14,7 @@ from human2locoman import geometry
 from human2locoman.sim.cameras import RenderConfig
 from human2locoman.sim.env import EnvConfig, H2LEnv
 from human2locoman.sim.human import HumanConfig, HumanDemonstrator
-from human2locoman.sim.scene import ObjectSpec, build_model, object_body_name
+from human2locoman.sim.scene import ObjectSpec, build_model
 
 TINY = RenderConfig(main=(16, 32), wrist=(16, 16), third_person=(16, 16))
 CUBE_HALF = 0.02
@@ -33,13 +33,13 @@ def test_pinch_lift_carry_release(hand: str, mode: str, y: float) -> None:
     env.reset(seed=5)
     human = env.agent
     assert isinstance(human, HumanDemonstrator)
-    cube = env.data.body(object_body_name("cube"))
-    to_unified = geometry.pose_inverse(human.frame.origin)
 
     def cube_position() -> np.ndarray:
-        return geometry.transform_points(to_unified, cube.xpos[None])[0]
+        return env.object_pose("cube")[:3]
 
     start = cube_position()
+    to_unified = geometry.pose_inverse(human.unified_frame)
+    np.testing.assert_allclose(start, geometry.transform_points(to_unified, np.array([[0.45, y, 0.77]]))[0], atol=1e-3)
     grasp_wrist = start - human.pinch_point(hand, 2 * CUBE_HALF)
     arm = slice(6, 12) if hand == "right" else slice(12, 18)
     grip = 18 if hand == "right" else 19

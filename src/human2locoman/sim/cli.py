@@ -86,15 +86,12 @@ def human_objects(mode: str) -> tuple[Any, ...]:
 
 def human_motion(env: Any, seconds: float) -> Motion:
     """Reach, pinch, lift, carry and release each cube; the head looks down a little meanwhile."""
-    from human2locoman.sim.scene import object_body_name
-
     human = env.agent
-    to_unified = geometry.pose_inverse(human.frame.origin)
     rest = env.default_command()
     keys = [rest.copy() for _ in range(7)]
     for hand in env.active_arms:
         arm = ("right", "left").index(hand)
-        cube = geometry.transform_points(to_unified, env.data.body(object_body_name(f"cube_{hand}")).xpos[None])[0]
+        cube = env.object_pose(f"cube_{hand}")[:3]
         grasp = cube - human.pinch_point(hand, 2 * CUBE_HALF)
         lift = np.array([0.0, 0.0, 0.12])
         carry = np.array([0.05, 0.08 if hand == "right" else -0.08, 0.12])

@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from human2locoman import geometry
 from human2locoman.control.config import RobotConfig
 from human2locoman.data.episode import eef_to_body
 from human2locoman.data.schema import OTHER_BY_BODY, OTHER_DIMS, PROPRIO_DIMS
@@ -34,7 +35,7 @@ from human2locoman.embodiments import Embodiment, default_registry
 from human2locoman.errors import ConfigError, UserError
 from human2locoman.sim.cameras import CameraRig, RenderConfig
 from human2locoman.sim.human import HumanConfig, HumanDemonstrator
-from human2locoman.sim.scene import Body, ObjectSpec, build_model
+from human2locoman.sim.scene import Body, ObjectSpec, build_model, object_body_name
 
 Mode = Literal["unimanual-right", "unimanual-left", "bimanual"]
 MODES: tuple[Mode, ...] = ("unimanual-right", "unimanual-left", "bimanual")
@@ -49,7 +50,11 @@ class CommandError(UserError):
 
 
 class Agent(Protocol):
-    """What the env needs from an embodiment: the robot (``sim.robot.LocoManRobot``) or the human."""
+    """What the env needs from an embodiment: the robot (``sim.robot.LocoManRobot``) or the human.
+
+    ``unified_frame (4, 4)``: the unified frame's pose in the world, fixed at reset."""
+
+    unified_frame: np.ndarray
 
     def reset(self, mode: str, rng: np.random.Generator) -> None: ...
 
@@ -130,6 +135,14 @@ class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
     @property
     def active_arms(self) -> tuple[str, ...]:
         return self.embodiment.active_arms
+
+    def object_pose(self, name: str) -> np.ndarray:
+        """``(6,)`` xyz + rpy of task object ``name`` (an :class:`ObjectSpec`) in the unified frame."""
+        body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, object_body_name(name))
+        if body < 0:
+            raise ConfigError(f"no task object named {name!r} in this env")
+        world = geometry.make_pose(self.data.xmat[body].reshape(3, 3), self.data.xpos[body])
+        return geometry.pose_to_xyzrpy(geometry.pose_inverse(self.agent.unified_frame) @ world)
 
     def default_command(self) -> np.ndarray:
         """``(20,)`` the command that holds the reset posture."""

@@ -89,7 +89,10 @@ class HumanState:
 
 
 class HumanDemonstrator:
-    """Head and hands of ``human.xml`` inside a composed world (``model``, ``data``)."""
+    """Head and hands of ``human.xml`` inside a composed world (``model``, ``data``).
+
+    ``unified_frame (4, 4)`` is the unified frame's pose in the world, fixed at :meth:`reset`.
+    """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, config: HumanConfig | None = None) -> None:
         self.model = model
@@ -108,7 +111,7 @@ class HumanDemonstrator:
         self._tips = np.array([[model.site(f"{hand}_{f}_tip").id for f in ("thumb", "index")] for hand in HANDS])
         self._landmarks = np.array([[model.site(f"{hand}_lm{k}").id for k in range(NUM_LANDMARKS)] for hand in HANDS])
         self._closure, self._closure_distance, self._pinch_midpoint = self._closure_table()
-        self.frame = UnifiedFrame(origin=np.eye(4))
+        self.unified_frame = np.eye(4)
         self._world_to_unified = np.eye(4)
         self._reset_head = np.array([0.0, 0.0, 0.0, 0.0, self.config.head_pitch, 0.0])
         self.mode = "bimanual"
@@ -126,8 +129,8 @@ class HumanDemonstrator:
             ]
         )
         head = geometry.make_pose(geometry.rpy_to_matrix(head_rpy), head_pos)
-        self.frame = UnifiedFrame.from_head(head)
-        self._world_to_unified = geometry.pose_inverse(self.frame.origin)
+        self.unified_frame = UnifiedFrame.from_head(head).origin
+        self._world_to_unified = geometry.pose_inverse(self.unified_frame)
         self._reset_head = geometry.pose_to_xyzrpy(self._world_to_unified @ head)
         self.mode = mode
         command = self.default_command()
@@ -155,7 +158,7 @@ class HumanDemonstrator:
 
     def set_target(self, command: np.ndarray) -> None:
         """Apply a ``(20,)`` unified-frame command (validated by the caller)."""
-        origin = self.frame.origin
+        origin = self.unified_frame
         head = origin @ geometry.xyzrpy_to_pose(command[0:6])
         self.data.mocap_pos[self._head_mocap] = head[:3, 3]
         self.data.mocap_quat[self._head_mocap] = geometry.matrix_to_quat(head[:3, :3])
