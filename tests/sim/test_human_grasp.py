@@ -89,3 +89,24 @@ def test_the_grasp_command_sets_the_free_hand_fingertip_distance() -> None:
         np.testing.assert_allclose(human.state().gripper, grasp, atol=0.05)
     assert pinch.gripper_angle(float(human.tip_distance()[0])) == pytest.approx(measured[-1][0])
     assert np.all(np.diff(np.array(measured)[:, 0]) > 0), "a larger grasp value opens the hand"
+
+
+def test_hand_landmarks_follow_the_wrist_and_the_pinch() -> None:
+    model = build_model("human")
+    data = mujoco.MjData(model)
+    human = HumanDemonstrator(model, data)
+    human.reset("bimanual", np.random.default_rng(1))
+    gaps = []
+    for grasp in (1.8, 0.01):
+        command = human.default_command()
+        command[18:20] = grasp
+        human.set_target(command)
+        for _ in range(200):
+            human.step()
+        state = human.state()
+        for arm, joints in enumerate((state.right_hand_joints, state.left_hand_joints)):
+            landmarks = joints.reshape(25, 3)
+            np.testing.assert_allclose(landmarks[0], state.eef[6 * arm : 6 * arm + 3], atol=1e-9)  # 0 = wrist
+            assert np.all(np.linalg.norm(landmarks[1:] - landmarks[0], axis=-1) < 0.2), "landmarks lie on the hand"
+        gaps.append(np.linalg.norm(state.landmarks[:, 4] - state.landmarks[:, 9], axis=-1))  # thumb, index tips
+    assert np.all(gaps[1] < gaps[0] - 0.05), "closing the pinch brings the thumb and index tips together"
