@@ -252,8 +252,8 @@ class LocoManRobot:
         assert self._home is not None, "call reset() first"
         return self._targets_to_command(self._home)
 
-    def set_target(self, command: np.ndarray) -> None:
-        """Set the goal command ``(20,)``; rejected (previous goal kept, see ``last_report``) when unsafe."""
+    def set_target(self, command: np.ndarray) -> SafetyReport:
+        """Set the goal command ``(20,)``; when unsafe the previous goal is kept. Returns ``last_report``."""
         goal = np.asarray(command, dtype=np.float64)
         if goal.shape != (20,):
             raise CommandError(f"robot command must have shape (20,), got {goal.shape}")
@@ -264,10 +264,11 @@ class LocoManRobot:
         goal[3:6] = np.clip(goal[3:6], lo, -lo)
         goal[18:20] = np.clip(goal[18:20], self.layout.gripper_range[:, 0], self.layout.gripper_range[:, 1])
         if self.in_transition or np.array_equal(goal, self._goal):
-            return
+            return self.last_report
         self.last_report = self.safety.check(self._command_to_targets(goal), self.data.qpos)
         if self.last_report.ok:
             self._goal = goal
+        return self.last_report
 
     def _command_to_targets(self, command: np.ndarray) -> WbcTargets:
         """World targets of a unified-frame command in the current mode (unused parts from nominal)."""
