@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import pytest
@@ -13,7 +13,7 @@ from human2locoman.embodiments import Embodiment, default_registry
 from human2locoman.policy.base import Policy
 from human2locoman.policy.registry import build_policy
 
-IMAGE_SIZES = {"main": (32, 64), "wrist": (32, 32)}
+IMAGE_SIZES = {"main": (16, 32), "wrist": (16, 16)}
 CHUNK = 5
 TINY_CONFIGS: dict[str, dict[str, Any]] = {
     "mxt": {
@@ -70,12 +70,16 @@ def tiny_config(name: str) -> dict[str, Any]:
 
 
 def random_sample_batch(
-    embodiment: Embodiment, batch_size: int, generator: torch.Generator, chunk: int = CHUNK
+    embodiment: Embodiment,
+    batch_size: int,
+    generator: torch.Generator,
+    chunk: int = CHUNK,
+    image_sizes: dict[str, tuple[int, int]] = IMAGE_SIZES,
 ) -> dict[str, torch.Tensor]:
     """One embodiment's batch ``{key: (B, ...)}`` as the dataset makes it: masked dims are 0."""
     out: dict[str, torch.Tensor] = {}
     for view in embodiment.images:
-        out[f"obs.{view}"] = torch.randn(batch_size, 3, *IMAGE_SIZES[view], generator=generator)
+        out[f"obs.{view}"] = torch.randn(batch_size, 3, *image_sizes[view], generator=generator)
     for layout in embodiment.modalities.proprio:
         mask = torch.from_numpy(encode_mask(layout, embodiment.proprio_masks[layout.name]))
         out[f"obs.{layout.name}"] = torch.randn(batch_size, learning_dim(layout), generator=generator) * mask
@@ -92,26 +96,43 @@ def random_sample_batch(
     return out
 
 
+@pytest.fixture(autouse=True)
+def one_torch_thread() -> Iterator[None]:
+    """Tiny tensors: thread hand-offs cost more than they save on a shared 2-core machine."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
 @pytest.fixture
 def make_batch() -> Callable[..., dict[str, dict[str, torch.Tensor]]]:
     """``make_batch(["human_bimanual", ...], batch_size=2, seed=0)`` -> ``{embodiment: sample batch}``."""
 
-    def make(names: list[str], batch_size: int = 2, seed: int = 0) -> dict[str, dict[str, torch.Tensor]]:
+    def make(
+        names: list[str], batch_size: int = 2, seed: int = 0, image_sizes: dict[str, tuple[int, int]] = IMAGE_SIZES
+    ) -> dict[str, dict[str, torch.Tensor]]:
         generator = torch.Generator().manual_seed(seed)
-        return {n: random_sample_batch(default_registry()[n], batch_size, generator) for n in names}
+        registry = default_registry()
+        return {n: random_sample_batch(registry[n], batch_size, generator, image_sizes=image_sizes) for n in names}
 
     return make
 
 
 @pytest.fixture
 def make_policy() -> Callable[..., Policy]:
-    """``make_policy("mxt", ["human_bimanual"], **overrides)``: a tiny policy, seeded."""
+    """``make_policy("mxt", ["human_bimanual"], image_sizes=..., **overrides)``: a tiny policy, seeded."""
 
-    def make(name: str, embodiments: list[str] | list[Embodiment], **overrides: Any) -> Policy:
+    def make(
+        name: str,
+        embodiments: list[str] | list[Embodiment],
+        image_sizes: dict[str, tuple[int, int]] = IMAGE_SIZES,
+        **overrides: Any,
+    ) -> Policy:
         torch.manual_seed(0)
         registry = default_registry()
         resolved = [registry[e] if isinstance(e, str) else e for e in embodiments]
         config = {**tiny_config(name), **overrides}
-        return build_policy(name, config, embodiments=resolved, image_sizes=IMAGE_SIZES, chunk_size=CHUNK)
+        return build_policy(name, config, embodiments=resolved, image_sizes=image_sizes, chunk_size=CHUNK)
 
     return make
