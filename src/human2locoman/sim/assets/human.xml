@@ -12,7 +12,8 @@
   Head frame: x forward, y left, z up; eyes look along +x.
   Landmark sites <side>_lm0 .. _lm24 follow the XR hand layout: 0 wrist, 1-4 thumb, 5-9 index,
   10-14 middle, 15-19 ring, 20-24 little.
-  Geom group 4 holds the parts of the human that its own eyes must not see (head, torso).
+  Geom group 4 holds the parts of the human that its own eyes must not see (head, torso); group 3 holds
+  collision-only geoms (the palm box; hidden, as the robot's collision geoms).
 -->
 <mujoco model="human">
   <compiler angle="radian"/>
@@ -66,7 +67,9 @@
       <freejoint name="right_hand_free"/>
       <site name="right_wrist" pos="0 0 0"/>
       <geom name="right_forearm" class="skin_visual" type="capsule" size="0.026" fromto="-0.28 0 0 -0.025 0 0"/>
-      <geom name="right_palm" type="box" size="0.045 0.04 0.013" pos="0.05 0 0"/>
+      <geom name="right_palm" type="box" size="0.045 0.04 0.013" pos="0.05 0 0" group="3"/>
+      <geom name="right_palm_skin" class="skin_visual" type="ellipsoid" size="0.052 0.043 0.016" pos="0.048 0 0"/>
+      <geom name="right_knuckles" class="skin_visual" type="capsule" size="0.012" fromto="0.088 -0.03 0 0.088 0.03 0"/>
       <geom name="right_palm_heel" class="skin_visual" type="capsule" size="0.016" fromto="0.01 -0.03 -0.002 0.01 0.03 -0.002"/>
       <geom name="right_middle_proximal" class="skin_visual" type="capsule" size="0.0085" fromto="0.095 0.01 0 0.131 0.01 -0.01"/>
       <geom name="right_middle_middle" class="skin_visual" type="capsule" size="0.008" fromto="0.131 0.01 -0.01 0.149 0.01 -0.025"/>
@@ -122,7 +125,9 @@
       <freejoint name="left_hand_free"/>
       <site name="left_wrist" pos="0 0 0"/>
       <geom name="left_forearm" class="skin_visual" type="capsule" size="0.026" fromto="-0.28 0 0 -0.025 0 0"/>
-      <geom name="left_palm" type="box" size="0.045 0.04 0.013" pos="0.05 0 0"/>
+      <geom name="left_palm" type="box" size="0.045 0.04 0.013" pos="0.05 0 0" group="3"/>
+      <geom name="left_palm_skin" class="skin_visual" type="ellipsoid" size="0.052 0.043 0.016" pos="0.048 0 0"/>
+      <geom name="left_knuckles" class="skin_visual" type="capsule" size="0.012" fromto="0.088 0.03 0 0.088 -0.03 0"/>
       <geom name="left_palm_heel" class="skin_visual" type="capsule" size="0.016" fromto="0.01 0.03 -0.002 0.01 -0.03 -0.002"/>
       <geom name="left_middle_proximal" class="skin_visual" type="capsule" size="0.0085" fromto="0.095 -0.01 0 0.131 -0.01 -0.01"/>
       <geom name="left_middle_middle" class="skin_visual" type="capsule" size="0.008" fromto="0.131 -0.01 -0.01 0.149 -0.01 -0.025"/>
