@@ -81,3 +81,24 @@ def test_contact_sheet_tiles_rows_and_mp4_pads_odd_sizes(tmp_path: Path) -> None
     video = write_mp4(tmp_path / "odd.mp4", [red[:9, :15]] * 3, fps=10)
     frames = imageio.mimread(str(video))
     assert len(frames) == 3 and frames[0].shape == (10, 16, 3)
+
+
+def test_scripted_motion_blends_positions_linearly_and_rotations_on_the_sphere() -> None:
+    from human2locoman import geometry
+    from human2locoman.sim.cli import blend_commands, keyframe_motion
+
+    a, b = np.zeros(20), np.zeros(20)
+    b[0:3] = [0.2, -0.4, 0.1]
+    b[9:12] = [0.0, 0.0, 3.0]  # yaw close to pi: a naive rpy blend would leave the short arc
+    a[9:12] = [0.0, 0.0, -3.0]
+    b[18] = 1.8
+    np.testing.assert_allclose(blend_commands(a, b, 0.0), a, atol=1e-12)
+    half = blend_commands(a, b, 0.5)
+    np.testing.assert_allclose(half[0:3], [0.1, -0.2, 0.05])
+    assert half[18] == pytest.approx(0.9)
+    assert abs(abs(half[11]) - np.pi) < 1e-6, "halfway between yaw 3 and -3 is yaw pi"
+    quarter = geometry.rpy_to_matrix(blend_commands(a, b, 0.25)[9:12])
+    assert geometry.rotation_angle(quarter, geometry.rpy_to_matrix(a[9:12])) == pytest.approx(0.25 * (2 * np.pi - 6))
+    motion = keyframe_motion([a, b, a], seconds=2.0)
+    np.testing.assert_allclose(motion(1.0), b, atol=1e-9)
+    np.testing.assert_allclose(motion(5.0), a, atol=1e-9)
