@@ -42,8 +42,6 @@ WRIST_CAMERAS = ("right_wrist", "left_wrist")
 
 GRIPPER_CLOSED = 0.01
 GRIPPER_OPEN = 1.8
-STANDING_HEIGHT = 0.28
-DEFAULT_LEG_POSE = (0.0, 0.9, -1.8)
 TOTAL_MASS = 13.28
 
 
@@ -140,6 +138,20 @@ class _Posture:
 _POSTURES: dict[tuple[str, ControllerConfig], _Posture] = {}
 
 
+@dataclass
+class _Segment:
+    """One running keyframe of a transition: interpolation ``start`` -> ``goal`` targets (or, for a
+    joint-space keyframe, ``joints (18,)`` -> the keyframe's posture) over ``duration`` seconds."""
+
+    keyframe: Keyframe
+    mode: str
+    start: WbcTargets
+    goal: WbcTargets
+    joints: np.ndarray
+    duration: float
+    elapsed: float = 0.0
+
+
 def _site_targets(model: mujoco.MjModel, prefix: str, names: tuple[str, ...]) -> np.ndarray:
     return np.array([_id(model, mujoco.mjtObj.mjOBJ_SITE, prefix + n) for n in names], dtype=np.int64)
 
@@ -176,8 +188,7 @@ class LocoManRobot:
         self._command = np.zeros(20)
         self._targets: WbcTargets | None = None
         self._keyframes: list[tuple[Keyframe, str]] = []
-        self._segment: tuple[WbcTargets, WbcTargets, float, float] | None = None
-        self._segment_joints = np.zeros(18)
+        self._segment: _Segment | None = None
         self._home: WbcTargets | None = None
 
     # ----------------------------------------------------------------------------------------- reset
@@ -236,15 +247,20 @@ class LocoManRobot:
             _POSTURES[key] = _settle_posture(mode, self.config.controller)
         return _POSTURES[key]
 
-    def _nominal_targets(self, mode: str) -> WbcTargets:
-        """World targets of ``mode``'s settled posture, by forward kinematics in this model."""
-        spec, lay, scratch = mode_spec(mode), self.layout, self._scratch
-        posture = self._posture(mode)
+    def _posture_kinematics(self, mode: str) -> mujoco.MjData:
+        """The scratch data placed at ``mode``'s settled posture, kinematics computed."""
+        lay, scratch, posture = self.layout, self._scratch, self._posture(mode)
         scratch.qpos[:] = self.data.qpos
         scratch.qpos[lay.base_qpos : lay.base_qpos + 7] = posture.base
         scratch.qpos[lay.joint_qpos] = posture.joints
         mujoco.mj_kinematics(self.model, scratch)
-        return _fk_targets(self.model, scratch, lay, spec, self.config.prefix, posture.grippers)
+        return scratch
+
+    def _nominal_targets(self, mode: str) -> WbcTargets:
+        """World targets of ``mode``'s settled posture, by forward kinematics in this model."""
+        scratch = self._posture_kinematics(mode)
+        grippers = self._posture(mode).grippers
+        return _fk_targets(self.model, scratch, self.layout, mode_spec(mode), self.config.prefix, grippers)
 
     # ------------------------------------------------------------------------------------- commands
     def default_command(self) -> np.ndarray:
@@ -253,15 +269,20 @@ class LocoManRobot:
         return self._targets_to_command(self._home)
 
     def set_target(self, command: np.ndarray) -> SafetyReport:
-        """Set the goal command ``(20,)``; when unsafe the previous goal is kept. Returns ``last_report``."""
+        """Set the goal command ``(20,)``; when unsafe the previous goal is kept. Returns ``last_report``.
+
+        Body roll/pitch/yaw are clipped to the command ranges (+-0.40, +-0.25, +-0.40 rad), grippers to
+        their range; ignored while a transition runs.
+        """
         goal = np.asarray(command, dtype=np.float64)
         if goal.shape != (20,):
             raise CommandError(f"robot command must have shape (20,), got {goal.shape}")
         if not np.all(np.isfinite(goal)):
             raise CommandError("robot command contains NaN or infinite values")
         goal = goal.copy()
-        lo = -np.array(TORSO_RPY_RANGE)
-        goal[3:6] = np.clip(goal[3:6], lo, -lo)
+        if self.mode != "bimanual":
+            limit = np.array(TORSO_RPY_RANGE)
+            goal[3:6] = np.clip(goal[3:6], -limit, limit)
         goal[18:20] = np.clip(goal[18:20], self.layout.gripper_range[:, 0], self.layout.gripper_range[:, 1])
         if self.in_transition or np.array_equal(goal, self._goal):
             return self.last_report
@@ -315,12 +336,7 @@ class LocoManRobot:
         contact_pos = data.site_xpos[contact_sites].copy().reshape(-1, 3)
         points_at = self._nominal_targets(keyframe.points_at)
         point_sites = _site_targets(self.model, self.config.prefix, keyframe.points)
-        scratch = self._scratch
-        scratch.qpos[:] = data.qpos
-        scratch.qpos[lay.base_qpos : lay.base_qpos + 7] = self._posture(keyframe.points_at).base
-        scratch.qpos[lay.joint_qpos] = self._posture(keyframe.points_at).joints
-        mujoco.mj_kinematics(self.model, scratch)
-        point_pos = scratch.site_xpos[point_sites].copy().reshape(-1, 3)
+        point_pos = self._posture_kinematics(keyframe.points_at).site_xpos[point_sites].copy().reshape(-1, 3)
         posture = self._posture(keyframe.arm_posture).joints
         targets = WbcTargets(
             torso_pos=torso.torso_pos,
@@ -342,12 +358,7 @@ class LocoManRobot:
         """Planar move ``(4, 4)`` taking ``mode``'s nominal ground support onto the measured one."""
         nominal = self._nominal_targets(mode)
         sites = np.concatenate([nominal.contact_sites, nominal.support_sites])
-        scratch = self._scratch
-        scratch.qpos[:] = self.data.qpos
-        scratch.qpos[self.layout.base_qpos : self.layout.base_qpos + 7] = self._posture(mode).base
-        scratch.qpos[self.layout.joint_qpos] = self._posture(mode).joints
-        mujoco.mj_kinematics(self.model, scratch)
-        nominal_centre = scratch.site_xpos[sites].mean(axis=0)
+        nominal_centre = self._posture_kinematics(mode).site_xpos[sites].mean(axis=0)
         measured_centre = self.data.site_xpos[sites].mean(axis=0)
         trunk = self.layout.trunk_site
         yaw = geometry.matrix_to_rpy(self.data.site_xmat[trunk].reshape(3, 3))[2]
@@ -373,29 +384,26 @@ class LocoManRobot:
 
     def _advance_transition(self) -> None:
         if self._segment is None:
-            keyframe, mode = self._keyframes[0]
+            keyframe, mode = self._keyframes.pop(0)
             goal = self._keyframe_targets(keyframe)
-            self._segment = (self._start_targets(goal), goal, 0.0, keyframe.duration)
-            self._segment_joints = self.data.qpos[self.layout.joint_qpos].copy()
-        start, goal, elapsed, duration = self._segment
-        keyframe, mode = self._keyframes[0]
-        elapsed += self._control_dt
-        s = 1.0 if duration <= 0.0 else min(1.0, elapsed / duration)
+            joints = self.data.qpos[self.layout.joint_qpos].copy()
+            self._segment = _Segment(keyframe, mode, self._start_targets(goal), goal, joints, keyframe.duration)
+        segment = self._segment
+        segment.elapsed += self._control_dt
+        s = 1.0 if segment.duration <= 0.0 else min(1.0, segment.elapsed / segment.duration)
         s = s * s * (3.0 - 2.0 * s)
-        self._segment = (start, goal, elapsed, duration)
-        if keyframe.joint_space:
-            self._targets = goal
-            joints = (1.0 - s) * self._segment_joints + s * self._posture(keyframe.arm_posture).joints
+        if segment.keyframe.joint_space:
+            self._targets = segment.goal
+            joints = (1.0 - s) * segment.joints + s * self._posture(segment.keyframe.arm_posture).joints
             zero = np.zeros(len(joints))
-            self.controller.apply(self.data, JointCommand(joints, zero, zero, goal.grippers))
+            self.controller.apply(self.data, JointCommand(joints, zero, zero, segment.goal.grippers))
         else:
-            self._targets = _interpolate(start, goal, s)
+            self._targets = _interpolate(segment.start, segment.goal, s)
             self.controller.apply(self.data, self.controller.compute(self.data, self._targets))
-        if elapsed >= duration:
-            self._keyframes.pop(0)
+        if segment.elapsed >= segment.duration:
             self._segment = None
             if not self._keyframes:
-                self.mode = mode
+                self.mode = segment.mode
                 self._home = self._targets.copy()
                 self._command = self._targets_to_command(self._targets)
                 self._goal = self._command.copy()
