@@ -1,21 +1,23 @@
 """Operation modes: their nominal postures, contact sets and the scripted transitions between them.
 
 Postures are defined for the robot alone, trunk above the world origin facing +x, and solved kinematically
-(the WBC's own prioritized IK) so that the centre of mass lies over the support polygon. Bimanual mode is a
-supported sitting posture: the trunk pitched up, its rear corners and the hind knees (thighs lying forward
-on the ground) carry the load, both front legs manipulate; see docs in ``LocoManRobot``.
+(the WBC's own prioritized IK) so that the centre of mass lies over the support polygon (unimanual: the
+centroid of the three stance feet), then settled physically. Bimanual mode is a supported sitting posture
+(no dynamic two-foot balance): the trunk pitched up by 1 rad, its rear corners and the hind thighs lying
+forward on the ground carry the load (centre of mass between them), both front legs manipulate.
+
+Joint tuples are (hip, thigh, calf) per leg and (joint 1, 2, 3) per manipulator, right side; left-side
+values are mirrored (hip and manipulator joints 2, 3 change sign).
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from human2locoman.errors import ConfigError
-
-Array = NDArray[np.float64]
 
 MODES = ("stance", "unimanual-right", "unimanual-left", "bimanual")
 FOLDED_ARM = (-3.1, 0.0, 0.0)
@@ -34,10 +36,10 @@ class ModeSpec:
     """Which points touch the ground, which points are placed and which manipulators track poses.
 
     ``contacts`` / ``points`` are site names (feet, knees), ``supports`` trunk sites carrying load;
-    ``arms`` flags (right, left);
-    ``joints (18,)`` the initial guess of the posture; ``torso_rpy`` the nominal trunk orientation;
-    ``balance`` whether the trunk's horizontal position is solved to put the centre of mass over the
-    support polygon's centroid.
+    ``arms`` flags (right, left); ``joints (18,)`` the initial guess of the posture; ``torso_rpy`` the
+    nominal trunk orientation; ``torso_height`` its initial height (lowered until the supports touch the
+    ground when there are supports); ``balance`` whether the trunk's horizontal position is solved to put
+    the centre of mass over the support polygon's centroid.
     """
 
     name: str
@@ -63,6 +65,7 @@ def _mirror_arm(arm: tuple[float, float, float]) -> tuple[float, float, float]:
     return (arm[0], -arm[1], -arm[2])
 
 
+@functools.cache
 def mode_spec(mode: str) -> ModeSpec:
     """The specification of ``mode`` (one of ``MODES``)."""
     s, folded = STANCE_LEG, FOLDED_ARM

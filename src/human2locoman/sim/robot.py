@@ -526,7 +526,11 @@ def _fk_targets(
 
 
 def _settle_posture(mode: str, controller: ControllerConfig, settle_seconds: float = 1.5) -> _Posture:
-    """Solve ``mode``'s posture kinematically on the robot-only scene, then settle it physically."""
+    """Solve ``mode``'s posture kinematically on the robot-only scene, then settle it physically.
+
+    The contacts of the initial guess are put on the ground where they are; for balanced modes the trunk
+    shifts until the centre of mass is over the contacts' centroid. Runs once per mode and controller.
+    """
     model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
     data = mujoco.MjData(model)
     layout = robot_layout(model)
@@ -541,16 +545,12 @@ def _settle_posture(mode: str, controller: ControllerConfig, settle_seconds: flo
     mujoco.mj_kinematics(model, data)
     contact_sites = _site_targets(model, "", spec.contacts)
     ground = np.array([_ground_height(model, s) for s in contact_sites])
-    if mode == "bimanual":
+    if spec.supports:
         supports = _site_targets(model, "", spec.supports)
         lowest = float(data.site_xpos[supports, 2].min())
         data.qpos[layout.base_qpos + 2] -= lowest
         mujoco.mj_kinematics(model, data)
-    stance = _fk_targets(model, data, layout, mode_spec("stance"), "", grippers) if mode != "bimanual" else None
     targets = _fk_targets(model, data, layout, spec, "", grippers)
-    if stance is not None:
-        by_site = dict(zip(stance.contact_sites.tolist(), stance.contact_pos, strict=True))
-        targets.contact_pos = np.array([by_site[int(s)] for s in contact_sites])
     targets.contact_pos[:, 2] = ground
     targets.arm_active = np.zeros(2, dtype=bool)
     for _ in range(8 if spec.balance else 1):
