@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 import mujoco
 import numpy as np
 import pytest
 
 from human2locoman import geometry
 from human2locoman.errors import ConfigError
+from human2locoman.sim.cameras import RenderConfig
+from human2locoman.sim.env import EnvConfig, H2LEnv
 from human2locoman.sim.scene import THIRD_PERSON_CAMERA, ObjectSpec, build_model, object_body_name
 
 TABLE = ObjectSpec("table", "box", (0.3, 0.4, 0.375), (0.6, 0.0, 0.375), fixed=True)
+TINY = RenderConfig(main=(16, 32), wrist=(16, 16), third_person=(16, 16))
 BOTTLE = ObjectSpec("bottle", "cylinder", (0.03, 0.08), (0.5, 0.1, 0.83), rpy=(0.0, 0.0, 0.7), mass=0.2)
 
 
@@ -65,3 +72,18 @@ def test_duplicate_object_names_and_unknown_bodies_are_config_errors() -> None:
         build_model("human", (TABLE, TABLE))
     with pytest.raises(ConfigError, match="body"):
         build_model("giraffe")  # type: ignore[arg-type]
+
+
+def test_reset_places_free_objects_from_options() -> None:
+    env = H2LEnv(EnvConfig(embodiment="human", render=TINY, objects=(TABLE, BOTTLE)))
+    pose = np.array([0.55, -0.1, 0.83, 0.0, 0.0, -0.4])
+    env.reset(seed=0, options={"object_poses": {"bottle": pose}})
+    world = geometry.xyzrpy_to_pose(pose)
+    expected = geometry.pose_inverse(env.agent.unified_frame) @ world
+    np.testing.assert_allclose(env.object_pose("bottle")[:3], expected[:3, 3], atol=1e-9)
+    env.reset(seed=0)
+    np.testing.assert_allclose(env.data.body(object_body_name("bottle")).xpos, BOTTLE.pos, atol=1e-9)
+    for bad in ({"table": pose}, {"bottle": pose[:5]}, {"nothing": pose}):
+        with pytest.raises(ConfigError, match="object_poses"):
+            env.reset(seed=0, options={"object_poses": bad})
+    env.close()

@@ -151,11 +151,18 @@ class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
-        """Reset physics and the embodiment to a randomised reset pose; no ``options`` are defined yet."""
+        """Reset physics and the embodiment to a randomised reset pose.
+
+        ``options["object_poses"]``: ``{name: (6,) xyz + rpy}`` world poses for free task objects this
+        episode (others start where their :class:`ObjectSpec` puts them)."""
         super().reset(seed=seed)
+        options = dict(options or {})
+        poses = options.pop("object_poses", {})
         if options:
-            raise ConfigError(f"env.reset: unknown option(s) {sorted(options)}")
+            raise ConfigError(f"env.reset: unknown option(s) {sorted(options)} (known: object_poses)")
         mujoco.mj_resetData(self.model, self.data)
+        for name, pose in poses.items():
+            self._place_object(name, pose)
         self.agent.reset(self.config.mode, self.np_random)
         mujoco.mj_forward(self.model, self.data)
         self._steps = 0
@@ -209,6 +216,17 @@ class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
     def close(self) -> None:
         self.cameras.close()
         super().close()
+
+    def _place_object(self, name: str, pose: Any) -> None:
+        value = np.asarray(pose, dtype=np.float64)
+        if value.shape != (6,) or not np.all(np.isfinite(value)):
+            raise ConfigError(f"env.reset: object_poses[{name!r}] must be 6 finite values (xyz rpy)")
+        joint = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, f"{object_body_name(name)}/free")
+        if joint < 0:
+            raise ConfigError(f"env.reset: object_poses[{name!r}]: no free (non-fixed) task object of that name")
+        address = self.model.jnt_qposadr[joint]
+        self.data.qpos[address : address + 3] = value[:3]
+        self.data.qpos[address + 3 : address + 7] = geometry.rpy_to_quat(value[3:])
 
     def _substeps(self, step: int) -> int:
         rate = self._substeps_per_step
