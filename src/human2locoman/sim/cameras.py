@@ -137,6 +137,9 @@ class CameraRig:
     def _renderer(self, size: Size) -> mujoco.Renderer:
         renderer = self._renderers.get(size)
         if renderer is None:
+            framebuffer = (self.model.vis.global_.offheight, self.model.vis.global_.offwidth)
+            if size[0] > framebuffer[0] or size[1] > framebuffer[1]:
+                raise ConfigError(f"image size {size} exceeds the model's offscreen framebuffer {framebuffer}")
             renderer = mujoco.Renderer(self.model, height=size[0], width=size[1])
             flags = renderer.scene.flags
             flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.config.shadows
