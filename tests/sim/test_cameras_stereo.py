@@ -89,7 +89,7 @@ def test_the_main_camera_sees_the_workspace(name: str) -> None:
     environment.close()
 
 
-def test_unknown_camera_bad_sizes_are_config_errors(env: H2LEnv) -> None:
+def test_unknown_cameras_and_bad_sizes_are_config_errors(env: H2LEnv) -> None:
     with pytest.raises(ConfigError):
         env.cameras.render(env.data, "no_such_camera", (8, 8))
     with pytest.raises(ConfigError, match="framebuffer"):
