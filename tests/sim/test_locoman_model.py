@@ -91,6 +91,13 @@ def test_stereo_main_camera_and_wrist_cameras(model: mujoco.MjModel) -> None:
     expected = math.degrees(2.0 * math.atan(math.tan(math.radians(60.0)) * 480.0 / 640.0))
     assert left.fovy[0] == pytest.approx(expected, abs=0.05)
     assert right.fovy[0] == pytest.approx(expected, abs=0.05)
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    for name in MAIN_CAMERAS:
+        optical_axis = -data.cam(name).xmat.reshape(3, 3)[:, 2]
+        np.testing.assert_allclose(
+            optical_axis, [math.cos(math.radians(20)), 0.0, -math.sin(math.radians(20))], atol=2e-3
+        )
     for name in WRIST_CAMERAS:
         assert model.body(model.camera(name).bodyid[0]).name.endswith("_gripper")
 

@@ -3,7 +3,7 @@
 Postures are defined for the robot alone, trunk above the world origin facing +x, and solved kinematically
 (the WBC's own prioritized IK) so that the centre of mass lies over the support polygon (unimanual: the
 centroid of the three stance feet), then settled physically. Bimanual mode is a supported sitting posture
-(no dynamic two-foot balance): the trunk pitched up by 1 rad, its rear corners and the hind thighs lying
+(no dynamic two-foot balance): the trunk pitched up by 0.9 rad, its rear corners and the hind thighs lying
 forward on the ground carry the load (centre of mass between them), both front legs manipulate.
 
 Joint tuples are (hip, thigh, calf) per leg and (joint 1, 2, 3) per manipulator, right side; left-side
@@ -25,9 +25,9 @@ MANIPULATION_ARM = (-np.pi / 8, 0.0, 1.57)
 STANCE_LEG = (0.0, 0.9, -1.8)
 LIFTED_FRONT_LEG = (0.0, -0.1, -1.4)
 STANCE_HEIGHT = 0.2848
-BIMANUAL_PITCH = -1.0
-SITTING_HIND_LEG = (0.0, -0.48, -2.7)
-SITTING_FRONT_LEG = (0.0, 0.8, -1.1)
+BIMANUAL_PITCH = -0.9
+SITTING_HIND_LEG = (0.0, -0.58, -2.7)
+SITTING_FRONT_LEG = (0.0, 0.2, -1.0)
 TORSO_RPY_RANGE = (0.40, 0.25, 0.40)
 
 

@@ -166,7 +166,7 @@ class LocoManRobot:
     safety filter (rejected -> the previous command is kept) and is approached at bounded speed.
 
     Modes: ``stance`` (four feet), ``unimanual-right``/``-left`` (three feet, torso moves in 6D, one gripper),
-    ``bimanual`` (a supported sitting posture: trunk pitched up by 1 rad on its rear corners and the hind
+    ``bimanual`` (a supported sitting posture: trunk pitched up by 0.9 rad on its rear corners and the hind
     thighs, both grippers; the body command is ignored). Parts of the command a mode does not use are
     ignored. ``transition(mode)`` runs a scripted, physically simulated transition in the next ``step()``s.
     """

@@ -10,6 +10,9 @@
   * Robot geoms collide with the world and with each other; contacts of adjacent links and of the folded
     manipulator with its own leg are excluded below.
   * Names: legs FR, FL, RR, RL; manipulators right (on FR) and left (on FL).
+  * Stereo head camera (main_left / main_right, 6 cm baseline, 120 deg horizontal field of view for a 640x480
+    eye): mounted looking forward, tilted 20 deg down, so that the workspace in front of the feet is in view
+    in stance and unimanual, and the grippers and the floor ahead are in view in the bimanual sitting posture.
   * Gripper: a fixed pad and a pad on a jaw hinged at the palm (0.01 closed .. 1.8 rad open); the moving
     pad is tilted so that it is parallel to the fixed pad at 0.5 rad, when the jaws are 3 cm apart, and
     its tip meets the fixed pad when closed. The site <arm>_eef is the centre of a 3 cm grasp.
@@ -81,8 +84,8 @@
       <site name="trunk" pos="0 0 0"/>
       <site name="seat_right" pos="-0.1881 -0.04675 -0.057"/>
       <site name="seat_left" pos="-0.1881 0.04675 -0.057"/>
-      <camera name="main_left" pos="0.215 0.03 0.03" xyaxes="0 -1 0 0 0 1" fovy="104.8"/>
-      <camera name="main_right" pos="0.215 -0.03 0.03" xyaxes="0 -1 0 0 0 1" fovy="104.8"/>
+      <camera name="main_left" pos="0.215 0.03 0.03" xyaxes="0 -1 0 0.342 0 0.94" fovy="104.8"/>
+      <camera name="main_right" pos="0.215 -0.03 0.03" xyaxes="0 -1 0 0.342 0 0.94" fovy="104.8"/>
 
       <body name="FR_hip" pos="0.1881 -0.04675 0">
         <inertial pos="0 0 0" mass="0.68" diaginertia="0.00045 0.00072 0.00045"/>
