@@ -92,7 +92,7 @@ def test_stereo_main_camera_and_wrist_cameras(model: mujoco.MjModel) -> None:
     assert left.fovy[0] == pytest.approx(expected, abs=0.05)
     assert right.fovy[0] == pytest.approx(expected, abs=0.05)
     data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
+    mujoco.mj_forward(model, data)
     for name in MAIN_CAMERAS:
         optical_axis = -data.cam(name).xmat.reshape(3, 3)[:, 2]
         np.testing.assert_allclose(
