@@ -102,3 +102,26 @@ def test_scripted_motion_blends_positions_linearly_and_rotations_on_the_sphere()
     motion = keyframe_motion([a, b, a], seconds=2.0)
     np.testing.assert_allclose(motion(1.0), b, atol=1e-9)
     np.testing.assert_allclose(motion(5.0), a, atol=1e-9)
+
+
+@pytest.mark.parametrize("mode", ["unimanual-right", "bimanual"])
+def test_the_human_view_motion_lifts_and_releases_each_cube(mode: str) -> None:
+    from human2locoman.sim.cameras import RenderConfig
+    from human2locoman.sim.cli import human_motion, human_objects
+    from human2locoman.sim.env import EnvConfig, H2LEnv
+
+    tiny = RenderConfig(main=(16, 32), wrist=(16, 16), third_person=(16, 16))
+    env = H2LEnv(EnvConfig(embodiment="human", mode=mode, render=tiny, objects=human_objects(mode)))
+    env.reset(seed=0)
+    motion = human_motion(env, seconds=1.5)
+    cubes = [f"cube_{hand}" for hand in env.active_arms]
+    start = {name: env.object_pose(name)[2] for name in cubes}
+    highest = dict.fromkeys(cubes, 0.0)
+    for k in range(45):
+        env.step(motion(k / 30.0))
+        for name in cubes:
+            highest[name] = max(highest[name], env.object_pose(name)[2] - start[name])
+    for name in cubes:
+        assert highest[name] > 0.1, f"{name} was not lifted"
+        assert env.object_pose(name)[2] == pytest.approx(start[name], abs=0.005), f"{name} was not put down"
+    env.close()

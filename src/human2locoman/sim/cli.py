@@ -88,27 +88,20 @@ def human_motion(env: Any, seconds: float) -> Motion:
     """Reach, pinch, lift, carry and release each cube; the head looks down a little meanwhile."""
     human = env.agent
     rest = env.default_command()
-    keys = [rest.copy() for _ in range(7)]
+    # above (open), down (open), pinch, hold the pinch, lift, carry, release, back to rest
+    grips = [1.8, 1.8, 0.01, 0.01, 0.01, 0.01, 1.8, 1.8]
+    keys = [rest.copy() for _ in grips]
     for hand in env.active_arms:
         arm = ("right", "left").index(hand)
         cube = env.object_pose(f"cube_{hand}")[:3]
         grasp = cube - human.pinch_point(hand, 2 * CUBE_HALF)
-        lift = np.array([0.0, 0.0, 0.12])
-        carry = np.array([0.05, 0.08 if hand == "right" else -0.08, 0.12])
-        wrists = [
-            grasp + lift,
-            grasp,
-            grasp,
-            grasp + lift,
-            grasp + carry,
-            grasp + carry,
-            rest[6 + 6 * arm : 9 + 6 * arm],
-        ]
-        grips = [1.8, 1.8, 0.01, 0.01, 0.01, 1.8, 1.8]
+        lift = grasp + np.array([0.0, 0.0, 0.12])
+        carry = lift + np.array([0.05, 0.08 if hand == "right" else -0.08, 0.0])
+        wrists = [lift, grasp, grasp, grasp, lift, carry, carry, rest[6 + 6 * arm : 9 + 6 * arm]]
         for key, wrist, grip in zip(keys, wrists, grips, strict=True):
             key[6 + 6 * arm : 12 + 6 * arm] = [*wrist, 0.0, 0.0, 0.0]
             key[18 + arm] = grip
-    for key in keys[1:6]:
+    for key in keys[1:7]:
         key[4] += 0.15
     return keyframe_motion([rest, *keys], seconds)
 

@@ -48,7 +48,7 @@ class HumanConfig:
     pitch_range: float = 0.03
     yaw_range: float = 0.03
     reach_wrist: tuple[float, ...] = (0.4, 0.17, -0.5, 0.0, 0.5, 0.0)
-    idle_wrist: tuple[float, ...] = (0.05, 0.3, -0.75, 0.0, 1.2, 0.0)
+    idle_wrist: tuple[float, ...] = (-0.15, 0.3, -0.75, 0.0, 1.2, 0.0)
     pinch: MappingConfig = field(default_factory=MappingConfig)
 
     def __post_init__(self) -> None:
