@@ -55,3 +55,18 @@ def test_same_seed_gives_the_same_rollout_bitwise() -> None:
     first, second, other = _rollout(7), _rollout(7), _rollout(8)
     assert np.array_equal(first, second)
     assert not np.array_equal(first, other)
+
+
+def test_a_second_reset_replays_the_first_episode_bitwise() -> None:
+    robot = _robot()
+    traces = []
+    for _ in range(2):
+        mujoco.mj_resetData(robot.model, robot.data)
+        robot.reset("stance", np.random.default_rng(3))
+        command = robot.default_command()
+        command[2] -= 0.02
+        robot.set_target(command)
+        for _ in range(101):
+            robot.step()
+        traces.append(robot.data.qpos.copy())
+    assert np.array_equal(traces[0], traces[1])

@@ -204,6 +204,7 @@ class LocoManRobot:
         data.qvel[lay.gripper_dof] = 0.0
         mujoco.mj_forward(self.model, data)
         self.mode = mode
+        self._tick = 0
         self._keyframes, self._segment = [], None
         nominal = self._nominal_targets(mode)
         torso_yaw = geometry.matrix_to_rpy(nominal.torso_rot)[2]
