@@ -20,6 +20,8 @@ STEREO_CAMERAS = ("main_left", "main_right")
 WRIST_CAMERAS = {"right": "right_wrist", "left": "left_wrist"}
 SELF_GROUP = 4
 """Geom group of the parts of an embodiment that its own cameras must not see."""
+COARSE_SLICES, COARSE_STACKS = 12, 6
+"""Tessellation of spheres and capsules unless ``RenderConfig.smooth_primitives`` (MuJoCo's is 28, 16)."""
 
 Size = tuple[int, int]
 
@@ -82,9 +84,6 @@ class RenderConfig:
         """The framebuffer needed to render every view."""
         sizes = (self.eye, self.wrist, self.third_person)
         return (max(s[0] for s in sizes), max(s[1] for s in sizes))
-
-
-COARSE_SLICES, COARSE_STACKS = 12, 6
 
 
 class CameraRig:
