@@ -1,0 +1,52 @@
+"""What the baselines add: HPT's frozen, cacheable features; HIT's image-feature loss."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import torch
+
+from human2locoman.policy.hpt.model import HPTPolicy
+
+NAME = "locoman_unimanual_right"
+
+
+def test_hpt_encoder_is_frozen_seeded_and_cacheable(make_policy: Callable, make_batch: Callable) -> None:
+    policy = make_policy("hpt", [NAME]).train()
+    assert isinstance(policy, HPTPolicy)
+    assert not policy.encoder.training
+    assert not any(p.requires_grad for p in policy.encoder.parameters())
+    torch.manual_seed(123)
+    other = make_policy("hpt", ["human_bimanual"])
+    for a, b in zip(policy.encoder.parameters(), other.encoder.parameters(), strict=True):
+        torch.testing.assert_close(a, b)
+    obs = make_batch([NAME])[NAME]
+    policy.eval()
+    with torch.no_grad():
+        direct = policy.predict(NAME, obs)
+        cached = {**obs, **{f"features.{v}": policy.image_features(obs[f"obs.{v}"]) for v in ("main", "wrist")}}
+        cached["obs.main"] = torch.full_like(obs["obs.main"], float("nan"))
+        from_cache = policy.predict(NAME, cached)
+    for modality, value in direct.items():
+        torch.testing.assert_close(from_cache[modality], value)
+
+
+def test_hit_adds_a_weighted_image_feature_loss(make_policy: Callable, make_batch: Callable) -> None:
+    batch = make_batch([NAME])
+    policy = make_policy("hit", [NAME]).eval()
+    unweighted = make_policy("hit", [NAME], feature_loss_weight=0.0).eval()
+    with torch.no_grad():
+        loss, info = policy(batch)
+        _, info_zero = unweighted(batch)
+        future = {
+            NAME: {**batch[NAME], "future.main": -batch[NAME]["obs.main"], "future.wrist": batch[NAME]["obs.wrist"]}
+        }
+        _, info_future = policy(future)
+    key = f"loss/{NAME}/image_features"
+    assert info[key] > 0 and info_zero[key] == 0
+    assert info_future[key] != info[key]
+    assert info_future[f"loss/{NAME}/eef"] == info[f"loss/{NAME}/eef"]
+    assert (
+        loss.item() == sum(v for k, v in info.items() if k != "loss")
+        or abs(loss.item() - sum(v for k, v in info.items() if k != "loss")) < 1e-5
+    )
