@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import pytest
 import torch
 
 from human2locoman.policy.hpt.model import HPTPolicy
@@ -46,7 +47,4 @@ def test_hit_adds_a_weighted_image_feature_loss(make_policy: Callable, make_batc
     assert info[key] > 0 and info_zero[key] == 0
     assert info_future[key] != info[key]
     assert info_future[f"loss/{NAME}/eef"] == info[f"loss/{NAME}/eef"]
-    assert (
-        loss.item() == sum(v for k, v in info.items() if k != "loss")
-        or abs(loss.item() - sum(v for k, v in info.items() if k != "loss")) < 1e-5
-    )
+    assert loss.item() == pytest.approx(sum(v for k, v in info.items() if k != "loss"), rel=1e-6)
