@@ -20,6 +20,8 @@ COMMAND_MODULES = (
     "human2locoman.training.cli",
     "human2locoman.sim.cli",
     "human2locoman.teleop.cli",
+    "human2locoman.tasks.cli",
+    "human2locoman.deploy.cli",
     "human2locoman.demo",
 )
 
