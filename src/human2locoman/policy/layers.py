@@ -113,7 +113,10 @@ def resnet18_features(norm: BackboneNorm = "group", pretrained: str | None = Non
         state = {k: v for k, v in state.items() if not k.startswith("fc.")}
         if norm == "frozen_batch":
             state = {k: v for k, v in state.items() if not k.endswith("num_batches_tracked")}
-        missing, unexpected = net.load_state_dict(state, strict=False)
+        try:
+            missing, unexpected = net.load_state_dict(state, strict=False)
+        except RuntimeError as exc:
+            raise DataError(pretrained, f"not a ResNet-18 state dict ({str(exc).splitlines()[-1].strip()})") from None
         missing = [k for k in missing if not k.startswith("fc.")]
         if missing or unexpected:
             raise DataError(
@@ -145,17 +148,13 @@ class ImageFeatures(nn.Module):
     convolutions in NHWC memory format (faster on CPU and tensor cores).
     """
 
-    def __init__(
-        self, dim: int, norm: BackboneNorm, pretrained: str | None, channels_last: bool, trainable: bool = True
-    ) -> None:
+    def __init__(self, dim: int, norm: BackboneNorm, pretrained: str | None, channels_last: bool) -> None:
         super().__init__()
         self.backbone = resnet18_features(norm, pretrained)
         self.project = nn.Conv2d(RESNET18_CHANNELS, dim, kernel_size=1)
         self.channels_last = channels_last
         if channels_last:
             self.to(memory_format=torch.channels_last)
-        if not trainable:
-            self.backbone.requires_grad_(False)
 
     def feature_map(self, images: Tensor) -> Tensor:
         """``(B, 3, H, W)`` -> backbone output ``(B, 512, h, w)``."""
