@@ -79,5 +79,8 @@ def test_pretrained_backbone_is_loaded_from_a_local_file(tmp_path: Path, make_po
     backbone = policy.tokenizers["human_bimanual"]["main"].features.backbone
     torch.testing.assert_close(backbone[0].weight, reference.conv1.weight)
     torch.testing.assert_close(backbone[1].running_var, reference.bn1.running_var)
+    torch.save({"conv1.weight": torch.zeros(1)}, tmp_path / "wrong.pth")
+    with pytest.raises(DataError, match=r"wrong\.pth"):
+        make_policy("mxt", ["human_bimanual"], pretrained_backbone=str(tmp_path / "wrong.pth"), backbone_norm="batch")
     with pytest.raises(DataError, match=r"missing\.pth"):
         make_policy("mxt", ["human_bimanual"], pretrained_backbone=str(tmp_path / "missing.pth"), backbone_norm="batch")
