@@ -5,7 +5,8 @@ the paper's MXT sizes. Measured in one run, median of ``--repeats`` timing windo
 
 * training samples/s of one full step (forward, backward, fused AdamW) on an in-memory batch, in fp32
   and in bf16 autocast + channels_last;
-* the bound: the two ResNet-18 encoders alone, forward + backward, at the same size and precision;
+* the bound: the two ResNet-18 encoders alone (GroupNorm, as MXT builds them), forward + backward, at
+  the same size and precision; timing windows of all four alternate so machine load hits them alike;
 * the validation loss of two otherwise identical trainer runs (tiny MXT, synthetic episodes), fp32 vs bf16.
 
 Run: ``.venv/bin/python benchmarks/bench_training.py`` (prints a markdown section for RESULTS.md).
@@ -56,16 +57,19 @@ def autocast(bf16: bool) -> contextlib.AbstractContextManager[None]:
     return torch.autocast("cpu", dtype=torch.bfloat16) if bf16 else contextlib.nullcontext()
 
 
-def samples_per_second(step: Callable[[], None], steps: int, repeats: int) -> tuple[float, list[float]]:
-    """Median samples/s over ``repeats`` windows of ``steps`` calls (after one warm-up call)."""
-    step()
-    rates = []
+def interleaved_rates(steps: dict[str, Callable[[], None]], window: int, repeats: int) -> dict[str, list[float]]:
+    """Samples/s of each step function over ``repeats`` rounds; every round times one window of ``window``
+    calls of each function in turn, so slow phases of a shared machine hit all of them alike."""
+    for step in steps.values():
+        step()  # warm-up
+    rates: dict[str, list[float]] = {name: [] for name in steps}
     for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(steps):
-            step()
-        rates.append(steps * BATCH / (time.perf_counter() - start))
-    return statistics.median(rates), rates
+        for name, step in steps.items():
+            start = time.perf_counter()
+            for _ in range(window):
+                step()
+            rates[name].append(window * BATCH / (time.perf_counter() - start))
+    return rates
 
 
 def mxt_step(bf16: bool, channels_last: bool) -> Callable[[], None]:
@@ -123,15 +127,16 @@ def validation_losses(steps: int) -> dict[str, float]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=3, help="steps per timing window")
-    parser.add_argument("--repeats", type=int, default=3, help="timing windows (the median is reported)")
+    parser.add_argument("--steps", type=int, default=2, help="steps per timing window")
+    parser.add_argument("--repeats", type=int, default=5, help="timing rounds (the median is reported)")
     parser.add_argument("--val-steps", type=int, default=60, help="training steps of the accuracy comparison")
     args = parser.parse_args()
-    rows = []
-    for label, bf16, channels_last in (("fp32", False, False), ("bf16 + channels_last", True, True)):
-        train, train_runs = samples_per_second(mxt_step(bf16, channels_last), args.steps, args.repeats)
-        bound, bound_runs = samples_per_second(encoder_step(bf16, channels_last), args.steps, args.repeats)
-        rows.append((label, train, bound, train_runs, bound_runs))
+    variants = (("fp32", False, False), ("bf16 + channels_last", True, True))
+    steps: dict[str, Callable[[], None]] = {}
+    for label, bf16, channels_last in variants:
+        steps[f"mxt {label}"] = mxt_step(bf16, channels_last)
+        steps[f"bound {label}"] = encoder_step(bf16, channels_last)
+    rates = interleaved_rates(steps, args.steps, args.repeats)
     losses = validation_losses(args.val_steps)
     gap = (losses["bf16"] - losses["fp32"]) / losses["fp32"]
 
@@ -142,13 +147,16 @@ def main() -> int:
     out(f"load average at the end {os.getloadavg()[0]:.1f} (other jobs share the cores).\n")
     out(f"Command: `.venv/bin/python benchmarks/bench_training.py --steps {args.steps} --repeats {args.repeats}`.\n\n")
     out(f"MXT (paper sizes), {EMBODIMENT}, batch {BATCH}, main 120x320, wrist 120x160, chunk {CHUNK}; ")
-    out(f"median of {args.repeats} windows of {args.steps} steps (one in-memory batch, no data loading).\n\n")
-    out("| precision | MXT train samples/s | bound: 2x ResNet-18 fwd+bwd samples/s | MXT / bound | runs (MXT; bound) |")
-    out("\n")
-    out("|---|---|---|---|---|\n")
-    for label, train, bound, train_runs, bound_runs in rows:
-        runs = ", ".join(f"{r:.1f}" for r in train_runs) + "; " + ", ".join(f"{r:.1f}" for r in bound_runs)
-        out(f"| {label} | {train:.1f} | {bound:.1f} | {train / bound:.0%} | {runs} |\n")
+    out(f"{args.repeats} rounds, each timing {args.steps} steps of every variant in turn ")
+    out("(one in-memory batch, no data loading).\n\n")
+    out("| precision | MXT train samples/s: median (best) | bound: 2x ResNet-18 fwd+bwd: median (best) | ")
+    out("MXT / bound (median of rounds) | runs MXT; bound |\n|---|---|---|---|---|\n")
+    for label, _, _ in variants:
+        train, bound = rates[f"mxt {label}"], rates[f"bound {label}"]
+        ratio = statistics.median(t / b for t, b in zip(train, bound, strict=True))
+        runs = ", ".join(f"{r:.1f}" for r in train) + "; " + ", ".join(f"{r:.1f}" for r in bound)
+        out(f"| {label} | {statistics.median(train):.1f} ({max(train):.1f}) | ")
+        out(f"{statistics.median(bound):.1f} ({max(bound):.1f}) | {ratio:.0%} | {runs} |\n")
     out(f"\nbf16 vs fp32 accuracy (tiny MXT, synthetic episodes, {args.val_steps} steps, same seed and batches): ")
     out(f"validation loss fp32 {losses['fp32']:.4f}, bf16 {losses['bf16']:.4f}, relative difference {gap:+.2%}.\n")
     return 0

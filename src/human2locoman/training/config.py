@@ -100,7 +100,9 @@ class TrainConfig:
     (``human`` | ``locoman``: all its embodiments); None trains on every embodiment in the data.
     ``cotrain`` puts every embodiment in every step's batch (``batch_size`` split evenly) instead of
     one embodiment per batch drawn by the data's sampler.
-    ``trunk_dropout`` is written into the model config's ``trunk_dropout`` key. Intervals are in steps;
+    ``trunk_dropout`` and ``channels_last`` are written into the policy config (``trunk_dropout``, or
+    ``dropout`` for a policy without one, e.g. HIT). ``precision`` ``auto`` = bf16 autocast where the
+    hardware has native bf16, else fp32. Intervals are in steps;
     ``eval_batches`` fixes the validation subset (the first N validation batches).
     """
 
