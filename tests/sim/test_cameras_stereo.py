@@ -58,8 +58,12 @@ def test_third_person_view_shows_the_body_the_eyes_do_not_see(env: H2LEnv) -> No
     assert not np.array_equal(frame, without_body), "head and torso are missing from the third-person view"
 
 
-WORKSPACE_MARKER = {"human": (0.55, 0.0, 0.8), "locoman": (0.45, 0.0, 0.05)}
-"""A point of each body's workspace in front of it, world frame."""
+WORKSPACE_MARKER = {
+    "human": (0.55, 0.0, 0.8),
+    "locoman": (0.45, 0.0, 0.05),
+    "locoman_bimanual": (0.7, 0.0, 0.05),
+}
+"""A point of each body's workspace in front of it, world frame (robot bimanual: the floor beyond the grippers)."""
 
 
 @pytest.mark.parametrize(
@@ -69,17 +73,15 @@ WORKSPACE_MARKER = {"human": (0.55, 0.0, 0.8), "locoman": (0.45, 0.0, 0.05)}
         "human_bimanual",
         "locoman_unimanual_right",
         "locoman_unimanual_left",
-        pytest.param(
-            "locoman_bimanual",
-            marks=pytest.mark.xfail(reason="sim/robot.py's bimanual posture pitches the main camera ~58 deg up"),
-        ),
+        "locoman_bimanual",
     ],
 )
 def test_the_main_camera_sees_the_workspace(name: str) -> None:
     spec = default_registry()[name]
     if spec.body == "locoman":
         pytest.importorskip("human2locoman.sim.robot", exc_type=ImportError)
-    marker = ObjectSpec("marker", "box", (0.03, 0.03, 0.03), WORKSPACE_MARKER[spec.body], fixed=True, rgba=RED)
+    position = WORKSPACE_MARKER.get(name, WORKSPACE_MARKER[spec.body])
+    marker = ObjectSpec("marker", "box", (0.03, 0.03, 0.03), position, fixed=True, rgba=RED)
     render = RenderConfig(main=(48, 128), wrist=(48, 64), third_person=(30, 40))
     environment = H2LEnv(EnvConfig(embodiment=spec.body, mode=spec.mode, render=render, objects=(marker,)))  # type: ignore[arg-type]
     obs, _ = environment.reset(seed=0)

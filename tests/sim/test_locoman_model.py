@@ -96,7 +96,7 @@ def test_stereo_main_camera_and_wrist_cameras(model: mujoco.MjModel) -> None:
     for name in MAIN_CAMERAS:
         optical_axis = -data.cam(name).xmat.reshape(3, 3)[:, 2]
         np.testing.assert_allclose(
-            optical_axis, [math.cos(math.radians(20)), 0.0, -math.sin(math.radians(20))], atol=2e-3
+            optical_axis, [math.cos(math.radians(40)), 0.0, -math.sin(math.radians(40))], atol=2e-3
         )
     for name in WRIST_CAMERAS:
         assert model.body(model.camera(name).bodyid[0]).name.endswith("_gripper")

@@ -28,6 +28,9 @@ BASE_FILE = "scene_base.xml"
 BASE_PREFIX = "scene/"
 THIRD_PERSON_CAMERA = "third_person"
 SIZE_COUNT: dict[str, int] = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2}
+CLIP_NEAR, CLIP_FAR = 0.01, 30.0
+"""Cameras' clipping distances (m): MuJoCo scales its defaults by the model's extent, which the 20 m floor
+makes ~28 m, so the near plane would sit 28 cm ahead of every camera and cut the grippers and the floor."""
 
 THIRD_PERSON_VIEW: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
     "human": ((1.5, -1.2, 1.95), (0.35, 0.0, 1.05)),
@@ -108,8 +111,11 @@ def build_spec(
 def build_model(
     body: Body, objects: tuple[ObjectSpec, ...] = (), framebuffer: tuple[int, int] = (480, 640)
 ) -> mujoco.MjModel:
-    """The compiled world (see :func:`build_spec`)."""
-    return build_spec(body, objects, framebuffer).compile()
+    """The compiled world (see :func:`build_spec`), cameras clipping at ``CLIP_NEAR`` .. ``CLIP_FAR``."""
+    model = build_spec(body, objects, framebuffer).compile()
+    model.vis.map.znear = CLIP_NEAR / model.stat.extent
+    model.vis.map.zfar = CLIP_FAR / model.stat.extent
+    return model
 
 
 def object_body_name(name: str) -> str:

@@ -11,8 +11,11 @@
     manipulator with its own leg are excluded below.
   * Names: legs FR, FL, RR, RL; manipulators right (on FR) and left (on FL).
   * Stereo head camera (main_left / main_right, 6 cm baseline, 120 deg horizontal field of view for a 640x480
-    eye): mounted looking forward, tilted 20 deg down, so that the workspace in front of the feet is in view
-    in stance and unimanual, and the grippers and the floor ahead are in view in the bimanual sitting posture.
+    eye): mounted looking forward, tilted 40 deg down, so that the floor workspace in front of the feet is in
+    view in stance and unimanual (axis 40 deg below the horizon), and in the bimanual sitting posture (trunk
+    pitched 52 deg up, axis 12 deg above the horizon) the grippers and the workspace in front of them are.
+  * Wrist cameras: on a bracket beside the palm, on the side that faces up when the arm manipulates (image up
+    = away from the floor, the jaws closing across the image), aimed at the grasp centre <arm>_eef.
   * Gripper: a fixed pad and a pad on a jaw hinged at the palm (0.01 closed .. 1.8 rad open); the moving
     pad is tilted so that it is parallel to the fixed pad at 0.5 rad, when the jaws are 3 cm apart, and
     its tip meets the fixed pad when closed. The site <arm>_eef is the centre of a 3 cm grasp.
@@ -84,8 +87,8 @@
       <site name="trunk" pos="0 0 0"/>
       <site name="seat_right" pos="-0.1881 -0.04675 -0.057"/>
       <site name="seat_left" pos="-0.1881 0.04675 -0.057"/>
-      <camera name="main_left" pos="0.215 0.03 0.03" xyaxes="0 -1 0 0.342 0 0.94" fovy="104.8"/>
-      <camera name="main_right" pos="0.215 -0.03 0.03" xyaxes="0 -1 0 0.342 0 0.94" fovy="104.8"/>
+      <camera name="main_left" pos="0.215 0.03 0.03" xyaxes="0 -1 0 0.643 0 0.766" fovy="104.8"/>
+      <camera name="main_right" pos="0.215 -0.03 0.03" xyaxes="0 -1 0 0.643 0 0.766" fovy="104.8"/>
 
       <body name="FR_hip" pos="0.1881 -0.04675 0">
         <inertial pos="0 0 0" mass="0.68" diaginertia="0.00045 0.00072 0.00045"/>
@@ -125,7 +128,8 @@
                     <geom class="visual" type="box" size="0.016 0.014 0.006" pos="0 0 -0.006"/>
                     <geom name="right_fixed_pad" class="pad" size="0.004 0.012 0.025" pos="0.006 0 -0.042"/>
                     <site name="right_eef" pos="-0.013 0 -0.05"/>
-                    <camera name="right_wrist" pos="-0.03 0 0.01" euler="0 -0.35 0" fovy="80"/>
+                    <geom class="visual" type="box" size="0.005 0.019 0.004" pos="-0.013 -0.031 0.034"/>
+                    <camera name="right_wrist" pos="-0.013 -0.05 0.03" xyaxes="-1 0 0 0 -0.848 -0.53" fovy="80"/>
                     <body name="right_jaw" pos="-0.006 0 -0.012">
                       <inertial pos="-0.003 0 -0.03" mass="0.008" diaginertia="2e-6 2e-6 5e-7"/>
                       <joint name="right_gripper_joint" class="gripper"/>
@@ -179,7 +183,8 @@
                     <geom class="visual" type="box" size="0.016 0.014 0.006" pos="0 0 -0.006"/>
                     <geom name="left_fixed_pad" class="pad" size="0.004 0.012 0.025" pos="0.006 0 -0.042"/>
                     <site name="left_eef" pos="-0.013 0 -0.05"/>
-                    <camera name="left_wrist" pos="-0.03 0 0.01" euler="0 -0.35 0" fovy="80"/>
+                    <geom class="visual" type="box" size="0.005 0.019 0.004" pos="-0.013 0.031 0.034"/>
+                    <camera name="left_wrist" pos="-0.013 0.05 0.03" xyaxes="1 0 0 0 0.848 -0.53" fovy="80"/>
                     <body name="left_jaw" pos="-0.006 0 -0.012">
                       <inertial pos="-0.003 0 -0.03" mass="0.008" diaginertia="2e-6 2e-6 5e-7"/>
                       <joint name="left_gripper_joint" class="gripper"/>
