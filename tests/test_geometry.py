@@ -190,6 +190,22 @@ def test_axis_angle_round_trip(values: list[float]) -> None:
 
 
 @PROPERTY
+@given(rotations(), st.lists(st.floats(-3.0, 3.0, allow_nan=False), min_size=3, max_size=3))
+def test_orientation_error_is_sin_angle_times_axis(current: np.ndarray, values: list[float]) -> None:
+    rotvec = np.array(values)
+    angle = np.linalg.norm(rotvec)
+    target = g.axis_angle_to_matrix(rotvec) @ current
+    error = g.orientation_error(target, current)
+    expected = rotvec * (np.sin(angle) / angle if angle > 1e-12 else 1.0)
+    np.testing.assert_allclose(error, expected, atol=1e-9)
+    np.testing.assert_allclose(g.orientation_error(current, target), -expected, atol=1e-9)
+    small = g.axis_angle_to_matrix(1e-4 * rotvec) @ current
+    np.testing.assert_allclose(g.orientation_error(small, current), 1e-4 * rotvec, atol=1e-10)
+    batch = g.orientation_error(np.stack([target, current]), np.stack([current, current]))
+    np.testing.assert_allclose(batch, [expected, np.zeros(3)], atol=1e-9)
+
+
+@PROPERTY
 @given(poses(), poses(), poses())
 def test_pose_inverse_and_compose(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> None:
     assert g.is_pose(a)

@@ -213,6 +213,18 @@ def skew(v: ArrayLike) -> Array:
     return np.stack([zero, -z, y, z, zero, -x, -y, x, zero], axis=-1).reshape(*a.shape[:-1], 3, 3)
 
 
+def orientation_error(target: ArrayLike, current: ArrayLike) -> Array:
+    """Attitude error ``(..., 3)`` from rotations ``current`` to ``target`` ``(..., 3, 3)``, world frame.
+
+    ``vee(E - E^T) / 2`` with ``E = R_target R_current^T``: ``sin(angle) * axis`` of the rotation taking
+    ``current`` to ``target``, equal to its rotation vector to first order. A smooth, cheap control error
+    (every control tick), not a conversion: :func:`matrix_to_axis_angle` gives the exact vector.
+    """
+    e = np.asarray(target, dtype=np.float64) @ np.swapaxes(np.asarray(current, dtype=np.float64), -1, -2)
+    vee = np.stack([e[..., 2, 1] - e[..., 1, 2], e[..., 0, 2] - e[..., 2, 0], e[..., 1, 0] - e[..., 0, 1]], axis=-1)
+    return 0.5 * vee
+
+
 def matrix_to_rot6d(matrix: ArrayLike) -> Array:
     """``(..., 3, 3)`` -> ``(..., 6)``: the first two columns, column after column."""
     m = np.asarray(matrix, dtype=np.float64)

@@ -115,16 +115,6 @@ def prioritized_solve(
     return delta, qdot
 
 
-def orientation_error(target: Array, current: Array) -> Array:
-    """Geometric attitude error ``(3,)`` (world frame) from ``current (3, 3)`` to ``target (3, 3)``.
-
-    ``vee(E - E^T) / 2`` with ``E = R_target R_current^T``: ``sin(angle) * axis``, equal to the rotation
-    vector to first order; a control error, not a conversion, cheap enough for every control tick.
-    """
-    e = target @ current.T
-    return 0.5 * np.array([e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]])
-
-
 def manipulability(jacobian: Array) -> float:
     """Yoshikawa index ``sqrt(det(J J^T))`` of a ``(k, n)`` Jacobian."""
     det = float(np.linalg.det(jacobian @ jacobian.T))

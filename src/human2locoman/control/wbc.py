@@ -19,15 +19,9 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from human2locoman import geometry
 from human2locoman.control.config import ControllerConfig
-from human2locoman.control.kinematics import (
-    N_DOFS,
-    RobotLayout,
-    SiteJacobians,
-    Task,
-    orientation_error,
-    prioritized_solve,
-)
+from human2locoman.control.kinematics import N_DOFS, RobotLayout, SiteJacobians, Task, prioritized_solve
 from human2locoman.control.qp import ContactForceQP
 
 Array = NDArray[np.float64]
@@ -112,7 +106,10 @@ class WholeBodyController:
             tasks.append(contacts)
         torso_rot = data.site_xmat[lay.trunk_site].reshape(3, 3)
         torso_err = np.concatenate(
-            [targets.torso_pos - data.site_xpos[lay.trunk_site], orientation_error(targets.torso_rot, torso_rot)]
+            [
+                targets.torso_pos - data.site_xpos[lay.trunk_site],
+                geometry.orientation_error(targets.torso_rot, torso_rot),
+            ]
         )
         tasks.append(Task(self._jac.pose(data, lay.trunk_site) * columns, torso_err, np.zeros(6)))
         pos_rows, pos_err, rot_rows, rot_err = [], [], [], []
@@ -122,7 +119,7 @@ class WholeBodyController:
             pos_rows.append(jac[:3])
             pos_err.append(targets.eef_pos[arm] - data.site_xpos[site])
             rot_rows.append(jac[3:])
-            rot_err.append(orientation_error(targets.eef_rot[arm], data.site_xmat[site].reshape(3, 3)))
+            rot_err.append(geometry.orientation_error(targets.eef_rot[arm], data.site_xmat[site].reshape(3, 3)))
         for site, goal in zip(targets.point_sites, targets.point_pos, strict=True):
             pos_rows.append(self._jac.position(data, site) * columns)
             pos_err.append(goal - data.site_xpos[site])
@@ -141,7 +138,9 @@ class WholeBodyController:
         linear = (
             cfg.base_kp_linear * (targets.torso_pos - data.site_xpos[lay.trunk_site]) - cfg.base_kd_linear * vel[:3]
         )
-        angular = cfg.base_kp_angular * orientation_error(targets.torso_rot, rot) - cfg.base_kd_angular * omega_world
+        angular = (
+            cfg.base_kp_angular * geometry.orientation_error(targets.torso_rot, rot) - cfg.base_kd_angular * omega_world
+        )
         return np.concatenate([linear, rot.T @ angular])
 
     def compute(self, data: mujoco.MjData, targets: WbcTargets) -> JointCommand:
