@@ -1,0 +1,250 @@
+"""Scripted dataset generation: demonstrations through the teleoperation path, recorded in the official schema.
+
+One episode (:func:`run_episode`): sample the task's placements from the seed, reset the env with them,
+build the scripted operator, then per step ``XR frame -> unified frame -> mapping (eq. 1 for the robot,
+eq. 3 for the human) -> EnvRobot (safety, smoothing, controller) -> recorder``, as ``TeleopLoop.tick``
+does, while the task's substep monitor scores it.
+
+A dataset (:func:`collect`): seeds ``seed, seed + 1, ...`` run in worker processes; the parent alone
+writes into ``out`` (``episode_{n}.hdf5``, numbering continues after the last episode) and appends each
+tried seed to ``out/collect_log.jsonl``, so a rerun skips seeds already tried. Failed demonstrations are
+discarded unless ``keep_failures`` (then they go to ``out/failed/``).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import multiprocessing as mp
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from human2locoman.errors import ConfigError
+from human2locoman.tasks.base import TaskResult
+
+LOG = logging.getLogger(__name__)
+LOG_FILE = "collect_log.jsonl"
+FAILED_DIR = "failed"
+MAX_TRIES_FACTOR = 3
+"""At most this many seeds per requested episode are tried before giving up."""
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    """What to generate: ``episodes`` successful demonstrations of ``task`` for ``body`` in ``mode``."""
+
+    task: str = "toy_collection"
+    body: str = "human"
+    mode: str = "unimanual-right"
+    episodes: int = 1
+    out: Path = Path("episodes")
+    seed: int = 0
+    workers: int = 1
+    object_set: str | None = None
+    fps: float = 30.0
+    full_resolution: bool = False
+    keep_failures: bool = False
+    compress: bool = True
+    task_config: Path | None = None
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        if self.body not in ("human", "locoman"):
+            raise ConfigError(f"--embodiment must be human or locoman, got {self.body!r}")
+        if self.episodes < 1:
+            raise ConfigError(f"--episodes must be >= 1, got {self.episodes}")
+        if self.workers < 1:
+            raise ConfigError(f"--workers must be >= 1, got {self.workers}")
+        if self.seed < 0:
+            raise ConfigError(f"--seed must be >= 0, got {self.seed}")
+        if not (np.isfinite(self.fps) and self.fps > 0):
+            raise ConfigError(f"--fps must be positive, got {self.fps}")
+        if self.out.exists() and not self.out.is_dir():
+            raise ConfigError(f"--out {self.out}: exists and is not a directory")
+
+
+@dataclass
+class EpisodeOutcome:
+    """One demonstration: its seed, score, number of steps and (when recorded) the staged file."""
+
+    seed: int
+    result: TaskResult
+    steps: int
+    path: Path | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class Demonstrator:
+    """An env, a task and a recorder for one process; :meth:`run` performs one seeded demonstration."""
+
+    def __init__(self, config: CollectConfig, stage_dir: Path | None = None) -> None:
+        from human2locoman.sim.env import EnvConfig, H2LEnv
+        from human2locoman.tasks.registry import make_task
+        from human2locoman.teleop.recorder import EpisodeRecorder
+
+        self.config = config
+        self.task = make_task(config.task, config.body, config.mode, config.object_set, config.task_config)
+        make = EnvConfig.full if config.full_resolution else EnvConfig.quick
+        self.env = H2LEnv(make(config.body, config.mode, fps=config.fps, objects=self.task.objects()))  # type: ignore[arg-type]
+        self.recorder = None
+        if stage_dir is not None:
+            self.recorder = EpisodeRecorder(
+                stage_dir, self.env.embodiment, config.fps, config.task, "scripted", compress=config.compress
+            )
+
+    def run(self, seed: int) -> EpisodeOutcome:
+        from human2locoman.tasks.operators import make_operator
+        from human2locoman.teleop.mapping import HumanMapper, RobotMapper
+        from human2locoman.teleop.xr import UnifiedFrame
+
+        env, task, recorder = self.env, self.task, self.recorder
+        plan = task.sample_episode(seed)
+        robot = _PlacedEnvRobot(env, plan.object_poses)
+        observation = robot.reset(seed)
+        operator = make_operator(task, plan, env)
+        mapper: Any = HumanMapper() if self.config.body == "human" else RobotMapper(self.config.mode)  # type: ignore[arg-type]
+        first = operator.frame(0.0)
+        unified = UnifiedFrame.from_head(first.head)
+        mapper.reset(robot.default_command(), unified.apply(first))
+        monitor = task.monitor()
+        if recorder is not None:
+            recorder.begin(seed)
+        steps = int(np.ceil(operator.duration_s * self.config.fps))
+        for k in range(steps):
+            frame = unified.apply(operator.frame(k / self.config.fps))
+            observed = observation
+            observation = robot.step(mapper(frame))
+            if recorder is not None:
+                recorder.add(observed, robot.accepted_command(), frame)
+            monitor.update(*task.conditions(env, plan))
+        result = monitor.result()
+        path = None
+        if recorder is not None:
+            recorder.metadata.update({"success": int(result.success), "task_score": result.score, "seed": seed})
+            path = recorder.save() if (result.success or self.config.keep_failures) else recorder.discard()
+        return EpisodeOutcome(seed=seed, result=result, steps=steps, path=path)
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def _PlacedEnvRobot(env: Any, object_poses: dict[str, np.ndarray]) -> Any:
+    """An ``EnvRobot`` whose reset places the episode's objects (``EnvRobot.reset`` passes no options)."""
+    from human2locoman.teleop.robots import EnvRobot
+
+    class PlacedEnvRobot(EnvRobot):
+        def reset(self, seed: int) -> dict[str, Any]:
+            observation, _ = self.env.reset(seed=seed, options={"object_poses": object_poses})
+            self._accepted = self.default_command()
+            return dict(observation)
+
+    return PlacedEnvRobot(env)
+
+
+def tried_seeds(out: Path) -> dict[int, dict[str, Any]]:
+    """Seeds already tried in ``out`` (from its collect log), each with its log entry."""
+    log = out / LOG_FILE
+    if not log.exists():
+        return {}
+    entries: dict[int, dict[str, Any]] = {}
+    for number, line in enumerate(log.read_text().splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            entry = json.loads(line)
+            entries[int(entry["seed"])] = entry
+        except (ValueError, KeyError, TypeError):
+            raise ConfigError(f"{log}:{number}: not a collect log entry") from None
+    return entries
+
+
+def collect(config: CollectConfig) -> list[dict[str, Any]]:
+    """Generate ``config.episodes`` successful demonstrations in ``config.out`` (counting those already there);
+    returns the log entries of this run."""
+    from human2locoman.data.episode import next_episode_index
+    from human2locoman.data.schema import episode_name
+
+    out = config.out
+    out.mkdir(parents=True, exist_ok=True)
+    done = tried_seeds(out)
+    have = sum(1 for entry in done.values() if entry.get("success"))
+    wanted = config.episodes - have
+    entries: list[dict[str, Any]] = []
+    if wanted <= 0:
+        LOG.info("%s already holds %d successful demonstrations", out, have)
+        return entries
+    limit = config.seed + MAX_TRIES_FACTOR * config.episodes
+    seeds = [s for s in range(config.seed, limit) if s not in done]
+    progress = _progress(wanted, config.progress)
+    with tempfile.TemporaryDirectory(prefix=".stage-", dir=out) as stage, (out / LOG_FILE).open("a") as log:
+        outcomes = _outcomes(config, Path(stage), seeds)
+        for outcome in outcomes:
+            entry: dict[str, Any] = {
+                "seed": outcome.seed,
+                "success": outcome.result.success,
+                "task_score": outcome.result.score,
+                "explanation": outcome.result.explanation,
+                "steps": outcome.steps,
+            }
+            if outcome.path is not None:
+                target_dir = out if outcome.result.success else out / FAILED_DIR
+                target_dir.mkdir(exist_ok=True)
+                target = target_dir / episode_name(next_episode_index(target_dir))
+                shutil.move(str(outcome.path), target)
+                entry["file"] = str(target.relative_to(out))
+            if not outcome.result.success:
+                LOG.info("seed %d failed: %s", outcome.seed, outcome.result.explanation)
+            log.write(json.dumps(entry) + "\n")
+            log.flush()
+            entries.append(entry)
+            if outcome.result.success:
+                progress.update(1)
+                wanted -= 1
+                if wanted == 0:
+                    break
+        outcomes.close()
+    progress.close()
+    if wanted > 0:
+        LOG.warning("only %d of %d demonstrations succeeded", config.episodes - wanted, config.episodes)
+    return entries
+
+
+def _progress(total: int, enabled: bool) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="demonstrations", unit="ep", disable=not enabled)
+
+
+def _outcomes(config: CollectConfig, stage: Path, seeds: list[int]) -> Iterator[EpisodeOutcome]:
+    """Outcomes in seed order, from one process or a pool (each worker stages files in its own folder)."""
+    if config.workers == 1:
+        demonstrator = Demonstrator(config, stage / "0")
+        try:
+            yield from (demonstrator.run(seed) for seed in seeds)
+        finally:
+            demonstrator.close()
+        return
+    context = mp.get_context("spawn")
+    with context.Pool(config.workers, initializer=_init_worker, initargs=(config, stage)) as pool:
+        yield from pool.imap(_run_worker, seeds)
+
+
+_WORKER: Demonstrator | None = None
+
+
+def _init_worker(config: CollectConfig, stage: Path) -> None:
+    global _WORKER
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    _WORKER = Demonstrator(config, stage / str(os.getpid()))
+
+
+def _run_worker(seed: int) -> EpisodeOutcome:
+    assert _WORKER is not None
+    return _WORKER.run(seed)

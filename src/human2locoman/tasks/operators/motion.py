@@ -1,0 +1,92 @@
+"""Hand paths of a scripted demonstrator: eased keyframes of a grasp point and a grip, with human-like variability.
+
+A :class:`HandPath` is a list of keyframes ``(arrival time, grasp-point position (3,), grip open?)``;
+between keyframes the position is eased (smoothstep) and the grip switches at the start of the segment
+that changes it. :class:`Style` draws one episode's variability from a seed: overall speed, pauses, path
+height, reach errors that a later keyframe corrects, and a small hand tremor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from human2locoman.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Style:
+    """One demonstrator's manner for an episode (all drawn by :meth:`draw`)."""
+
+    speed: float = 1.0
+    pause_s: float = 0.2
+    hover_m: float = 0.08
+    reach_error_m: tuple[float, float] = (0.0, 0.0)
+    tremor_m: float = 0.0
+    tremor_hz: tuple[float, float, float] = (1.3, 1.7, 2.1)
+    phase: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if not (self.speed > 0 and self.pause_s >= 0 and self.hover_m > 0 and self.tremor_m >= 0):
+            raise ConfigError(f"operator style needs speed > 0, pause >= 0, hover > 0, tremor >= 0, got {self}")
+
+    @classmethod
+    def draw(cls, rng: np.random.Generator, hover: tuple[float, float], max_error_m: float) -> Style:
+        """A random style: speed 0.8 .. 1.25, pauses 0.1 .. 0.4 s, hover height in ``hover`` (m), a reach
+        error up to ``max_error_m`` in the plane, tremor up to 1.5 mm."""
+        angle = rng.uniform(0.0, 2.0 * np.pi)
+        error = rng.uniform(0.3, 1.0) * max_error_m
+        return cls(
+            speed=float(rng.uniform(0.8, 1.25)),
+            pause_s=float(rng.uniform(0.1, 0.4)),
+            hover_m=float(rng.uniform(*hover)),
+            reach_error_m=(float(error * np.cos(angle)), float(error * np.sin(angle))),
+            tremor_m=float(rng.uniform(0.0, 0.0015)),
+            tremor_hz=tuple(float(f) for f in rng.uniform(0.8, 2.5, 3)),  # type: ignore[arg-type]
+            phase=tuple(float(p) for p in rng.uniform(0.0, 2.0 * np.pi, 3)),  # type: ignore[arg-type]
+        )
+
+    def tremor(self, t: float) -> np.ndarray:
+        """``(3,)`` the hand's tremor offset at ``t`` (m)."""
+        return self.tremor_m * np.sin(2.0 * np.pi * np.asarray(self.tremor_hz) * t + np.asarray(self.phase))
+
+
+@dataclass
+class HandPath:
+    """Keyframes of one hand: ``times (K,)`` increasing, ``positions (K, 3)``, ``grips (K,)`` True = open."""
+
+    times: list[float] = field(default_factory=list)
+    positions: list[np.ndarray] = field(default_factory=list)
+    grips: list[bool] = field(default_factory=list)
+
+    def add(self, duration_s: float, position: np.ndarray, grip_open: bool) -> HandPath:
+        """Append a keyframe reached ``duration_s`` after the previous one (the first one is at time ``duration_s``)."""
+        start = self.times[-1] if self.times else 0.0
+        self.times.append(start + max(duration_s, 0.0))
+        self.positions.append(np.asarray(position, dtype=np.float64).copy())
+        self.grips.append(bool(grip_open))
+        return self
+
+    def hold(self, duration_s: float, grip_open: bool | None = None) -> HandPath:
+        """Stay where the last keyframe is for ``duration_s`` (optionally changing the grip)."""
+        return self.add(duration_s, self.positions[-1], self.grips[-1] if grip_open is None else grip_open)
+
+    @property
+    def end_s(self) -> float:
+        return self.times[-1] if self.times else 0.0
+
+    def at(self, t: float) -> tuple[np.ndarray, bool]:
+        """Position ``(3,)`` and grip (True = open) at time ``t``."""
+        if not self.times:
+            raise ConfigError("a hand path needs at least one keyframe")
+        k = int(np.searchsorted(self.times, t, side="right"))
+        if k == 0:
+            return self.positions[0].copy(), self.grips[0]
+        if k >= len(self.times):
+            return self.positions[-1].copy(), self.grips[-1]
+        span = self.times[k] - self.times[k - 1]
+        s = (t - self.times[k - 1]) / span if span > 0 else 1.0
+        s = s * s * (3.0 - 2.0 * s)
+        position = self.positions[k - 1] + s * (self.positions[k] - self.positions[k - 1])
+        return position, self.grips[k]

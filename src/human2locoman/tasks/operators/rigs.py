@@ -1,0 +1,148 @@
+"""How a scripted operator's hand paths become XR frames for one embodiment.
+
+Paths are planned in the env's unified frame as *grasp-point* positions (where the fingertips or the
+gripper close). A rig turns them into what a headset would stream:
+
+* :class:`HumanRig`: the operator *is* the simulated human, so the XR world is the unified frame; the
+  wrist is placed so that the fingertip pinch point (``HumanDemonstrator.pinch_point``) is at the grasp point.
+* :class:`RobotRig`: the operator stands at a headset origin and the robot follows by paper eq. 1 (the
+  wrist's displacement from its reset pose, scaled, moves the end effector from ``p0``); the grasp point
+  is the robot's eef site, so the wrist moves by the grasp point's displacement over the scale.
+
+:class:`PathOperator` is the :class:`ScriptedOperator` that samples the paths through a rig.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, Protocol
+
+import numpy as np
+
+from human2locoman import geometry
+from human2locoman.tasks.operators.motion import HandPath, Style
+from human2locoman.teleop.mapping import MappingConfig
+from human2locoman.teleop.sources.scripted import ScriptedOperator
+from human2locoman.teleop.xr import HANDS, Hand
+
+ROBOT_HEAD = (0.0, 0.0, 1.6)
+ROBOT_WRISTS = {"right": (0.35, -0.2, 1.25), "left": (0.35, 0.2, 1.25)}
+ROBOT_OPEN_GRIP_RAD = 0.8
+"""Gripper angle the robot operator opens to before a grasp (wide enough for the toys, not hitting the ground)."""
+
+
+class Rig(Protocol):
+    hover: tuple[float, float]
+    lift_m: float
+    drop_clearance_m: float
+    reach_error_m: float
+    grasp_above_centre_m: float
+
+    def head(self, t: float) -> np.ndarray: ...
+
+    def rest(self, hand: Hand) -> np.ndarray: ...
+
+    def wrist(self, hand: Hand, grasp_point: np.ndarray) -> np.ndarray: ...
+
+    def pinch(self, grip_open: bool) -> float: ...
+
+
+def pinch_for_angle(config: MappingConfig, angle: float) -> float:
+    """Thumb-index distance (m) that eq. 1 maps to gripper ``angle`` (the inverse of ``gripper_angle``)."""
+    fraction = (angle - config.gripper_closed_rad) / (config.gripper_open_rad - config.gripper_closed_rad)
+    return config.tip_closed_m + float(np.clip(fraction, 0.0, 1.0)) * (config.tip_open_m - config.tip_closed_m)
+
+
+class HumanRig:
+    """The simulated human (``env.agent`` a ``HumanDemonstrator``); ``widths[hand]`` is the object width
+    each hand pinches (m), which sets where the fingertips meet."""
+
+    hover = (0.06, 0.1)
+    lift_m = 0.12
+    drop_clearance_m = 0.06
+    reach_error_m = 0.015
+    grasp_above_centre_m = 0.01
+
+    def __init__(self, env: Any, widths: Mapping[str, float], mapping: MappingConfig | None = None) -> None:
+        self.mapping = mapping or MappingConfig()
+        self._reset = env.default_command()
+        self._head = geometry.xyzrpy_to_pose(self._reset[0:6])
+        self._wrists = {
+            hand: geometry.xyzrpy_to_pose(self._reset[6 + 6 * i : 12 + 6 * i]) for i, hand in enumerate(HANDS)
+        }
+        self._offsets = {hand: env.agent.pinch_point(hand, widths.get(hand, 0.03)) for hand in HANDS}
+
+    def head(self, t: float) -> np.ndarray:
+        return self._head
+
+    def rest(self, hand: Hand) -> np.ndarray:
+        wrist = self._wrists[hand]
+        return wrist[:3, :3] @ self._offsets[hand] + wrist[:3, 3]
+
+    def wrist(self, hand: Hand, grasp_point: np.ndarray) -> np.ndarray:
+        rotation = self._wrists[hand][:3, :3]
+        return geometry.make_pose(rotation, grasp_point - rotation @ self._offsets[hand])
+
+    def idle(self, hand: Hand) -> np.ndarray:
+        return self._wrists[hand]
+
+    def pinch(self, grip_open: bool) -> float:
+        return self.mapping.tip_open_m if grip_open else self.mapping.tip_closed_m
+
+
+class RobotRig:
+    """LocoMan teleoperated by eq. 1 from a standing operator (``env.agent`` a ``LocoManRobot``)."""
+
+    hover = (0.03, 0.04)
+    lift_m = 0.04
+    drop_clearance_m = 0.035
+    reach_error_m = 0.006
+    grasp_above_centre_m = 0.0
+
+    def __init__(self, env: Any, mapping: MappingConfig | None = None) -> None:
+        self.mapping = mapping or MappingConfig()
+        self._p0 = env.default_command()
+        self._head = geometry.make_pose(np.eye(3), ROBOT_HEAD)
+
+    def head(self, t: float) -> np.ndarray:
+        return self._head
+
+    def rest(self, hand: Hand) -> np.ndarray:
+        i = HANDS.index(hand)
+        return np.asarray(self._p0[6 + 6 * i : 9 + 6 * i], dtype=np.float64).copy()
+
+    def wrist(self, hand: Hand, grasp_point: np.ndarray) -> np.ndarray:
+        displacement = (np.asarray(grasp_point) - self.rest(hand)) / self.mapping.eef_translation_scale
+        return geometry.make_pose(np.eye(3), np.asarray(ROBOT_WRISTS[hand]) + displacement)
+
+    def idle(self, hand: Hand) -> np.ndarray:
+        return geometry.make_pose(np.eye(3), ROBOT_WRISTS[hand])
+
+    def pinch(self, grip_open: bool) -> float:
+        angle = ROBOT_OPEN_GRIP_RAD if grip_open else self.mapping.gripper_closed_rad
+        return pinch_for_angle(self.mapping, angle)
+
+
+class PathOperator(ScriptedOperator):
+    """XR frames of hands following ``paths`` (grasp points, unified frame) through ``rig``; hands without a
+    path stay at their idle pose, open. ``duration_s``: when the demonstration ends."""
+
+    def __init__(self, rig: Any, paths: Mapping[str, HandPath], styles: Mapping[str, Style], tail_s: float = 0.3):
+        super().__init__()
+        self.rig = rig
+        self.paths = dict(paths)
+        self.styles = dict(styles)
+        self.duration_s = max(path.end_s for path in self.paths.values()) + tail_s
+
+    def head_pose(self, t: float) -> np.ndarray:
+        return np.asarray(self.rig.head(t))
+
+    def wrist_pose(self, hand: Hand, t: float) -> np.ndarray:
+        if hand not in self.paths:
+            return np.asarray(self.rig.idle(hand))
+        position, _ = self.paths[hand].at(t)
+        return np.asarray(self.rig.wrist(hand, position + self.styles[hand].tremor(t)))
+
+    def pinch_distance(self, hand: Hand, t: float) -> float:
+        grip_open = self.paths[hand].at(t)[1] if hand in self.paths else True
+        return float(self.rig.pinch(grip_open))

@@ -1,0 +1,74 @@
+"""The scripted toy-collection demonstrator: reach over the toy, correct, descend, pinch, lift, carry, release.
+
+Each active hand gets its own :class:`Style` (speed, pauses, hover height, a reach error corrected before
+the descent, tremor) drawn from the episode seed, so episodes differ the way a person's do.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from human2locoman import geometry
+from human2locoman.tasks.base import EpisodePlan
+from human2locoman.tasks.operators.motion import HandPath, Style
+from human2locoman.tasks.operators.rigs import HumanRig, PathOperator, RobotRig
+from human2locoman.tasks.toy_collection import ToyCollection
+
+CARRY_ARC_M = 0.03
+"""Extra height at the middle of the carry, over the straight line."""
+
+
+def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: Any) -> PathOperator:
+    """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
+    rng = np.random.default_rng([plan.seed, 0x70C])
+    if env.config.embodiment == "human":
+        widths = {hand: _depth(toy, plan.object_poses[toy.name][5]) for hand, toy in plan.targets.items()}
+        rig: Any = HumanRig(env, widths)
+    else:
+        rig = RobotRig(env)
+    to_unified = geometry.pose_inverse(env.agent.unified_frame)
+    drop = geometry.transform_points(to_unified, task.layout.basket.drop_point()[None])[0]
+    paths, styles = {}, {}
+    for hand, toy in plan.targets.items():
+        style = Style.draw(rng, rig.hover, rig.reach_error_m)
+        toy_at = env.object_pose(toy.name)[:3] + np.array([0.0, 0.0, rig.grasp_above_centre_m])
+        paths[hand] = _pick_and_place(rig, hand, toy_at, toy.half_height, drop, style, rng)
+        styles[hand] = style
+    return PathOperator(rig, paths, styles)
+
+
+def _pick_and_place(
+    rig: Any,
+    hand: str,
+    toy: np.ndarray,
+    half_height: float,
+    drop: np.ndarray,
+    style: Style,
+    rng: np.random.Generator,
+) -> HandPath:
+    def seconds(base: float) -> float:
+        return base * float(rng.uniform(0.9, 1.1)) / style.speed
+
+    up = np.array([0.0, 0.0, 1.0])
+    above = toy + style.hover_m * up
+    missed = above + np.array([*style.reach_error_m, 0.0])
+    lifted = toy + rig.lift_m * up
+    over_basket = drop + (rig.drop_clearance_m + half_height) * up
+    carry_mid = 0.5 * (lifted + over_basket) + CARRY_ARC_M * up
+    rest = rig.rest(hand)
+    path = HandPath().add(0.0, rest, True)
+    path.add(seconds(1.0), missed, True).add(seconds(0.35), above, True).hold(style.pause_s)
+    path.add(seconds(0.6), toy, True).hold(0.15).hold(seconds(0.8), False).hold(style.pause_s, False)
+    path.add(seconds(0.5), lifted, False).add(seconds(0.45), carry_mid, False).add(seconds(0.45), over_basket, False)
+    path.hold(style.pause_s, False).hold(seconds(0.3), True).hold(0.2, True)
+    path.add(seconds(0.6), 0.5 * (over_basket + rest) + 0.03 * up, True).add(seconds(0.4), rest, True)
+    return path
+
+
+def _depth(toy: Any, yaw: float) -> float:
+    """Extent (m) of ``toy`` along the unified x axis at ``yaw``: the human pinches front to back."""
+    if toy.shape != "box":
+        return float(toy.grasp_width)
+    return float(2.0 * (toy.size[0] * abs(np.cos(yaw)) + toy.size[1] * abs(np.sin(yaw))))

@@ -1,0 +1,174 @@
+"""Toy collection (paper Sec. IV-A, TC-Uni / TC-Bi): pick a toy up from a rectangle and release it into a basket.
+
+Unimanual: one toy in one rectangle beside the basket (the config gives the right-hand layout; the left
+one is its mirror image). Bimanual: one toy in each of two rectangles either side of the basket, one per
+hand. Substeps: ``grasp`` (every toy held: lifted ``grasp_lift`` above its resting height within
+``grasp_distance`` of its hand's grasp point) and ``release`` (every toy inside the basket, let go).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from human2locoman.errors import ConfigError
+from human2locoman.sim.scene import ObjectSpec
+from human2locoman.tasks.base import (
+    Area,
+    EpisodePlan,
+    Item,
+    Task,
+    body_position,
+    fixture_from_dict,
+    grasp_point,
+    park_pose,
+    sample_positions,
+)
+
+HANDS = ("right", "left")
+
+
+@dataclass(frozen=True)
+class Basket:
+    """An open box on a surface: inner ``half`` extents, floor top at ``z``, walls ``height`` above it."""
+
+    center: tuple[float, float]
+    half: tuple[float, float]
+    z: float
+    height: float
+    wall: float = 0.006
+    rgba: tuple[float, float, float, float] = (0.45, 0.3, 0.18, 1.0)
+
+    def __post_init__(self) -> None:
+        if min(self.half) <= 0 or self.height <= 0 or self.wall <= 0:
+            raise ConfigError(f"basket half, height and wall must be positive, got {self}")
+
+    @classmethod
+    def from_dict(cls, raw: dict[str, Any], where: str) -> Basket:
+        area = Area.from_dict(raw, where)
+        try:
+            return cls(area.center, area.half, area.z, float(raw["height"]), float(raw.get("wall", 0.006)))
+        except KeyError as missing:
+            raise ConfigError(f"{where}: missing key {missing}") from None
+
+    def mirrored(self) -> Basket:
+        return Basket((self.center[0], -self.center[1]), self.half, self.z, self.height, self.wall, self.rgba)
+
+    def fixtures(self) -> tuple[ObjectSpec, ...]:
+        """Floor and four walls, fixed."""
+        (cx, cy), (hx, hy), w, h = self.center, self.half, self.wall, self.height
+        top = self.z + h / 2.0
+        parts = [("floor", (hx + w, hy + w, w / 2.0), (cx, cy, self.z - w / 2.0))]
+        parts += [(f"wall_x{s:+d}", (w / 2.0, hy + w, h / 2.0), (cx + s * (hx + w / 2.0), cy, top)) for s in (-1, 1)]
+        parts += [(f"wall_y{s:+d}", (hx, w / 2.0, h / 2.0), (cx, cy + s * (hy + w / 2.0), top)) for s in (-1, 1)]
+        return tuple(
+            ObjectSpec(f"basket_{name}", "box", size, pos, rgba=self.rgba, fixed=True) for name, size, pos in parts
+        )
+
+    def contains(self, point: np.ndarray) -> bool:
+        """True when ``point (3,)`` is within the inner walls and below the rim."""
+        inside = np.all(np.abs(np.asarray(point[:2]) - self.center) <= self.half)
+        return bool(inside and self.z - 0.01 <= point[2] <= self.z + self.height)
+
+    def drop_point(self) -> np.ndarray:
+        """``(3,)`` the centre of the opening at rim height."""
+        return np.array([*self.center, self.z + self.height])
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where toys go and where the basket stands, for one embodiment and mode; ``areas`` in hand order."""
+
+    areas: tuple[Area, ...]
+    basket: Basket
+    fixtures: tuple[ObjectSpec, ...]
+
+
+class ToyCollection(Task):
+    """Toy collection for ``body`` in ``mode`` with the toys of ``object_set`` (``robot`` | ``human`` | ``ood``)."""
+
+    name = "toy_collection"
+    substeps = ("grasp", "release")
+
+    def __init__(self, config: dict[str, Any], body: str, mode: str, object_set: str) -> None:
+        super().__init__(body, mode, object_set)
+        self.config = config
+        toys = {t.name: t for t in (Item.from_dict(raw, f"toys[{i}]") for i, raw in enumerate(config.get("toys", [])))}
+        sets = config.get("sets", {})
+        if object_set not in sets:
+            raise ConfigError(f"toy_collection: unknown object set {object_set!r} (known: {sorted(sets)})")
+        missing = [name for name in sets[object_set] if name not in toys]
+        if missing:
+            raise ConfigError(f"toy_collection: sets.{object_set} names unknown toys {missing}")
+        self.toys = tuple(toys[name] for name in sets[object_set])
+        self.hands = HANDS if mode == "bimanual" else (mode.removeprefix("unimanual-"),)
+        if len(self.toys) < len(self.hands):
+            raise ConfigError(f"toy_collection: sets.{object_set} needs at least {len(self.hands)} toys")
+        self.grasp_lift = float(config.get("grasp_lift", 0.03))
+        self.grasp_distance = float(config.get("grasp_distance", 0.06))
+        self.layout = self._layout(config, body, mode)
+
+    @staticmethod
+    def _layout(config: dict[str, Any], body: str, mode: str) -> Layout:
+        scenes = config.get("scenes", {})
+        if body not in scenes:
+            raise ConfigError(f"toy_collection: no scene for embodiment {body!r} (scenes: {sorted(scenes)})")
+        scene = scenes[body]
+        key = "bimanual" if mode == "bimanual" else "unimanual"
+        if key not in scene:
+            raise ConfigError(f"toy_collection: scenes.{body} has no {key} layout")
+        where = f"scenes.{body}.{key}"
+        areas = tuple(Area.from_dict(a, f"{where}.areas[{i}]") for i, a in enumerate(scene[key].get("areas", [])))
+        basket = Basket.from_dict(scene[key].get("basket", {}), f"{where}.basket")
+        if len(areas) != (2 if mode == "bimanual" else 1):
+            raise ConfigError(f"{where}.areas: needs {2 if mode == 'bimanual' else 1} area(s), got {len(areas)}")
+        if mode == "unimanual-left":
+            areas, basket = tuple(a.mirrored() for a in areas), basket.mirrored()
+        fixtures = tuple(
+            fixture_from_dict(raw, f"scenes.{body}.fixtures[{i}]") for i, raw in enumerate(scene.get("fixtures", []))
+        )
+        if mode == "unimanual-left":
+            fixtures = tuple(_mirrored(f) for f in fixtures)
+        return Layout(areas, basket, fixtures)
+
+    def objects(self) -> tuple[ObjectSpec, ...]:
+        toys = tuple(toy.spec(tuple(park_pose(i, toy)[:3])) for i, toy in enumerate(self.toys))  # type: ignore[arg-type]
+        return (*self.layout.fixtures, *self.layout.basket.fixtures(), *toys)
+
+    def sample_episode(self, seed: int) -> EpisodePlan:
+        """One toy per active hand, drawn from the set, at a random spot and yaw of that hand's area."""
+        rng = np.random.default_rng(seed)
+        chosen = rng.choice(len(self.toys), size=len(self.hands), replace=False)
+        toys = [self.toys[i] for i in chosen]
+        xy = sample_positions(rng, [t.radius for t in toys], list(self.layout.areas))
+        poses = {toy.name: park_pose(i, toy) for i, toy in enumerate(self.toys)}
+        targets: dict[str, Any] = {}
+        for hand, toy, (x, y), area in zip(self.hands, toys, xy, self.layout.areas, strict=True):
+            yaw = float(rng.uniform(-np.pi / 2, np.pi / 2))
+            poses[toy.name] = np.array([x, y, area.z + toy.half_height, 0.0, 0.0, yaw])
+            targets[hand] = toy
+        return EpisodePlan(seed=seed, object_poses=poses, targets=targets)
+
+    def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
+        grasped, released, why = True, True, {}
+        for hand, toy in plan.targets.items():
+            position = body_position(env, toy.name)
+            rest_z = plan.object_poses[toy.name][2]
+            gap = float(np.linalg.norm(position - grasp_point(env, hand)))
+            lifted = position[2] - rest_z
+            if not (lifted >= self.grasp_lift and gap <= self.grasp_distance):
+                grasped = False
+                why["grasp"] = f"{toy.name} lifted {lifted * 100:.1f} cm, {gap * 100:.1f} cm from the {hand} hand"
+            if not (self.layout.basket.contains(position) and gap > self.grasp_distance):
+                released = False
+                where = "in the basket" if self.layout.basket.contains(position) else "outside the basket"
+                why["release"] = f"{toy.name} {where} at {np.round(position, 3).tolist()}, {gap * 100:.1f} cm from hand"
+        return {"grasp": grasped, "release": released}, why
+
+
+def _mirrored(spec: ObjectSpec) -> ObjectSpec:
+    x, y, z = spec.pos
+    r, p, yaw = spec.rpy
+    return ObjectSpec(spec.name, spec.shape, spec.size, (x, -y, z), (-r, p, -yaw), spec.mass, spec.rgba, True)
