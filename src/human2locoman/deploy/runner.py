@@ -86,6 +86,11 @@ class RunnerStats:
         """``(ticks - 1,)`` seconds ``|period - 1 / fps|`` between consecutive ticks of :meth:`run`."""
         return np.abs(np.diff(np.asarray(self.tick_times)) - 1.0 / fps)
 
+    def p99_period_deviation(self, fps: float) -> float:
+        """Seconds, the 99th percentile of :meth:`period_deviation` (0 for fewer than two ticks)."""
+        deviation = self.period_deviation(fps)
+        return float(np.percentile(deviation, 99)) if deviation.size else 0.0
+
 
 def assemble_commands(chunk: Mapping[str, np.ndarray], embodiment: Embodiment, held: np.ndarray) -> np.ndarray:
     """``{modality: (h, raw_dim)}`` -> ``(h, 20)`` commands: the embodiment's used action dims from

@@ -1,0 +1,104 @@
+"""``h2l deploy``: run a trained policy on the simulated LocoMan or on a robot behind the bridge."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from typing import Any
+
+from human2locoman.errors import ConfigError
+
+LOG = logging.getLogger(__name__)
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "deploy",
+        help="run a trained policy on the simulation or a robot bridge",
+        description="Run a checkpoint's policy at the control rate with chunked execution (docs/robot-bridge.md).",
+    )
+    parser.add_argument("--checkpoint", required=True, help="checkpoint directory (h2l train output)")
+    parser.add_argument("--robot", choices=("sim", "bridge"), default="sim", help="where to run (default: sim)")
+    parser.add_argument("--embodiment", default=None, help="robot embodiment of the checkpoint (default: its only one)")
+    parser.add_argument("--address", default="tcp://127.0.0.1:5555", help="bridge: the robot's observation stream")
+    parser.add_argument("--command-address", default=None, help="bridge: the robot's command port (default: next)")
+    parser.add_argument("--token", default=None, help="bridge: the token the robot requires (non-local robots)")
+    parser.add_argument("--seconds", type=float, default=10.0, help="how long to run (default: 10)")
+    parser.add_argument("--fps", type=float, default=60.0, help="control rate in Hz (default: 60, as the paper)")
+    parser.add_argument("--replan", type=int, default=None, help="re-plan every K steps (default: the chunk size)")
+    parser.add_argument(
+        "--ensemble",
+        type=float,
+        default=None,
+        metavar="M",
+        help="temporal ensembling, weights exp(-M i) (default: off)",
+    )
+    parser.add_argument("--realtime", action="store_true", help="sim: pace at --fps with background inference")
+    parser.add_argument("--seed", type=int, default=0, help="sim: reset seed (default: 0)")
+    parser.add_argument("--device", default="cpu", help="torch device for the policy (default: cpu)")
+    parser.set_defaults(func=run_deploy)
+
+
+def run_deploy(args: argparse.Namespace) -> int:
+    from human2locoman.deploy.runner import PolicyRunner, RunnerConfig
+    from human2locoman.policy.base import Policy
+    from human2locoman.policy.inference import InferencePolicy
+    from human2locoman.training.checkpoint import embodiments_of, image_sizes_of, load_policy, statistics_of
+
+    if not args.seconds > 0:
+        raise ConfigError(f"--seconds must be positive, got {args.seconds}")
+    policy, meta = load_policy(args.checkpoint, device=args.device)
+    assert isinstance(policy, Policy), "the policy registry builds Policy modules"
+    embodiment = _choose_embodiment(embodiments_of(meta), args.embodiment, args.checkpoint)
+    inference = InferencePolicy(policy, statistics_of(meta), embodiment.name, image_sizes_of(meta), args.device)
+    config = RunnerConfig(
+        fps=args.fps,
+        replan_every=args.replan if args.replan is not None else int(meta.chunk_size),
+        ensemble_decay=args.ensemble,
+        background=args.robot == "bridge" or args.realtime,
+    )
+    robot = _make_robot(args, embodiment)
+    runner = PolicyRunner(inference, robot, embodiment, config)
+    steps = max(1, round(args.seconds * args.fps))
+    try:
+        runner.reset(args.seed)
+        LOG.info("deploy: %s on %s, %d steps at %g Hz, re-plan every %d", embodiment.name, args.robot, steps,
+                 args.fps, config.replan_every)  # fmt: skip
+        stats = runner.run(steps, realtime=config.background)
+    finally:
+        runner.close()
+        robot.close()
+    LOG.info(
+        "deploy: %d ticks, %d chunks (%d stale, %d rejected), %d held ticks, p99 period deviation %.2f ms",
+        stats.ticks,
+        stats.chunks,
+        stats.stale_chunks,
+        stats.rejected_chunks,
+        stats.held_ticks,
+        1e3 * stats.p99_period_deviation(args.fps),
+    )
+    return 0
+
+
+def _choose_embodiment(embodiments: dict[str, Any], name: str | None, checkpoint: str) -> Any:
+    robots = sorted(n for n, e in embodiments.items() if e.body == "locoman")
+    if name is not None:
+        if name not in robots:
+            raise ConfigError(f"--embodiment {name}: {checkpoint} has robot embodiments {robots}")
+        return embodiments[name]
+    if len(robots) != 1:
+        raise ConfigError(f"{checkpoint} has robot embodiments {robots}: choose one with --embodiment")
+    return embodiments[robots[0]]
+
+
+def _make_robot(args: argparse.Namespace, embodiment: Any) -> Any:
+    if args.robot == "bridge":
+        from human2locoman.deploy.bridge import BridgeConfig, BridgeRobot
+
+        bridge = BridgeConfig(address=args.address, command_address=args.command_address, token=args.token,
+                              fps=args.fps)  # fmt: skip
+        return BridgeRobot(bridge, embodiment)
+    from human2locoman.sim.env import EnvConfig, H2LEnv
+    from human2locoman.teleop.robots import EnvRobot
+
+    return EnvRobot(H2LEnv(EnvConfig.quick("locoman", embodiment.mode, fps=args.fps), render_mode=None))
