@@ -84,3 +84,26 @@ def test_rejected_command_keeps_tracking_the_previous_one() -> None:
     state = robot.state()
     assert state.body[4] == pytest.approx(0.1, abs=0.01)
     assert state.eef[2] == pytest.approx(safe[8], abs=0.01)
+
+
+def test_accepted_command_is_the_last_safe_goal_as_clipped() -> None:
+    model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
+    robot = LocoManRobot(model, mujoco.MjData(model))
+    robot.reset("unimanual-right")
+    np.testing.assert_array_equal(robot.accepted_command(), robot.default_command())
+    safe = robot.default_command()
+    safe[4], safe[18] = 0.1, 5.0
+    robot.set_target(safe)
+    accepted = robot.accepted_command()
+    assert robot.last_report.ok
+    np.testing.assert_array_equal(accepted[:18], safe[:18])
+    assert accepted[18] == pytest.approx(robot.layout.gripper_range[0, 1])
+    unsafe = safe.copy()
+    unsafe[8] -= 0.13
+    robot.set_target(unsafe)
+    assert not robot.last_report.ok
+    np.testing.assert_array_equal(robot.accepted_command(), accepted)
+    robot.transition("stance")
+    robot.step()
+    robot.set_target(robot.default_command())
+    np.testing.assert_array_equal(robot.accepted_command(), accepted)

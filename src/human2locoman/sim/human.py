@@ -115,6 +115,7 @@ class HumanDemonstrator:
         self._world_to_unified = np.eye(4)
         self._reset_head = np.array([0.0, 0.0, 0.0, 0.0, self.config.head_pitch, 0.0])
         self.mode = "bimanual"
+        self._command = np.zeros(20)
 
     def reset(self, mode: str, rng: np.random.Generator) -> None:
         """Pose head and hands at a randomised reset posture (after ``mj_resetData``); ``mode`` only picks
@@ -158,6 +159,7 @@ class HumanDemonstrator:
 
     def set_target(self, command: np.ndarray) -> None:
         """Apply a ``(20,)`` unified-frame command (validated by the caller)."""
+        self._command = np.array(command, dtype=np.float64)
         origin = self.unified_frame
         head = origin @ geometry.xyzrpy_to_pose(command[0:6])
         self.data.mocap_pos[self._head_mocap] = head[:3, 3]
@@ -172,6 +174,10 @@ class HumanDemonstrator:
             closure = self.closure_for_grasp(float(command[18 + i]))
             for finger, (open_angle, closed_angle) in FINGER_CLOSURE.items():
                 self.data.ctrl[self._servo[(hand, finger)]] = open_angle + closure * (closed_angle - open_angle)
+
+    def accepted_command(self) -> np.ndarray:
+        """``(20,)`` the command applied now (the human follows every command)."""
+        return self._command.copy()
 
     def step(self) -> None:
         """One physics step."""

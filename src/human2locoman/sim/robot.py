@@ -269,6 +269,12 @@ class LocoManRobot:
         assert self._home is not None, "call reset() first"
         return self._targets_to_command(self._home)
 
+    def accepted_command(self) -> np.ndarray:
+        """``(20,)`` the goal command tracked now: the last one the safety filter accepted (as clipped by
+        ``set_target``), or the mode's nominal command after ``reset`` or a finished transition. While a
+        transition runs, commands are ignored and this stays the goal held when it started."""
+        return self._goal.copy()
+
     def set_target(self, command: np.ndarray) -> SafetyReport:
         """Set the goal command ``(20,)``; when unsafe the previous goal is kept. Returns ``last_report``.
 

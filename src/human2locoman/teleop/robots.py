@@ -45,16 +45,14 @@ class Robot(Protocol):
 
 
 class EnvRobot:
-    """:class:`Robot` over the simulation env (``sim.env.H2LEnv``): its robot runs the safety checks
-    (``last_report``), the smoothing and the whole-body controller on every command."""
+    """:class:`Robot` over the simulation env (``sim.env.H2LEnv``): its agent runs the safety checks, the
+    smoothing and the whole-body controller on every command and reports the command it accepted."""
 
     def __init__(self, env: Any) -> None:
         self.env = env
-        self._accepted = np.zeros(COMMAND_DIM)
 
     def reset(self, seed: int) -> Observation:
         observation, _ = self.env.reset(seed=seed)
-        self._accepted = self.default_command()
         return dict(observation)
 
     def default_command(self) -> np.ndarray:
@@ -62,14 +60,10 @@ class EnvRobot:
 
     def step(self, command: np.ndarray) -> Observation:
         observation, *_ = self.env.step(command)
-        agent = self.env.agent
-        report = getattr(agent, "last_report", None)
-        if not getattr(agent, "in_transition", False) and (report is None or report.ok):
-            self._accepted = np.array(command, dtype=np.float64)
         return dict(observation)
 
     def accepted_command(self) -> np.ndarray:
-        return self._accepted.copy()
+        return np.array(self.env.agent.accepted_command(), dtype=np.float64)
 
     def close(self) -> None:
         self.env.close()
