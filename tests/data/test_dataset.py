@@ -226,7 +226,7 @@ def test_nan_in_a_stream_names_file_and_key(tmp_path: Path) -> None:
     directory = write(tmp_path / "robot", episodes=2)
     with h5py.File(directory / "episode_1.hdf5", "r+") as f:
         f["actions/eef"][3, 2] = np.nan
-    with pytest.raises(DataError, match=r"episode_1\.hdf5:action\.eef: contains NaN"):
+    with pytest.raises(DataError, match=r"episode_1\.hdf5:actions/eef: contains NaN"):
         build_loaders([directory], config(), 2, 0, 0, progress=False)
 
 

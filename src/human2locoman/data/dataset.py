@@ -24,7 +24,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from human2locoman.data import representation
+from human2locoman.data import representation, schema
 from human2locoman.data.episode import EpisodeFile
 from human2locoman.data.statistics import DEFAULT_STD_FLOOR, Statistics
 from human2locoman.data.transforms import Augmentation, normalize_image
@@ -119,23 +119,25 @@ def read_record(path: Path, directory: int, registry: Registry) -> EpisodeRecord
         length, signature = episode.length, episode.source_signature()
     vectors: dict[str, np.ndarray] = {}
     masks: dict[str, np.ndarray] = {}
-    streams = (("obs", "proprio", proprio, embodiment.modalities.proprio, embodiment.proprio_masks),
-               ("action", "act", actions, embodiment.modalities.actions, embodiment.action_masks))  # fmt: skip
-    for kind, mask_prefix, arrays, layouts, default_masks in streams:
+    streams = (
+        ("obs", schema.PROPRIO_GROUP, "proprio", proprio, embodiment.modalities.proprio, embodiment.proprio_masks),
+        ("action", schema.ACTION_GROUP, "act", actions, embodiment.modalities.actions, embodiment.action_masks),
+    )
+    for kind, group, mask_prefix, arrays, layouts, default_masks in streams:
         for layout in layouts:
-            key = f"{kind}.{layout.name}"
+            file_key, mask_key = f"{group}/{layout.name}", f"{mask_prefix}_{layout.name}"
             raw = arrays.get(layout.name)
             if raw is None:
-                raise DataError(path, "missing stream", key=key)
+                raise DataError(path, "missing stream", key=file_key)
             if raw.shape != (length, layout.dim):
-                raise DataError(path, f"expected shape ({length}, {layout.dim}), got {raw.shape}", key=key)
+                raise DataError(path, f"expected shape ({length}, {layout.dim}), got {raw.shape}", key=file_key)
             if not np.isfinite(raw).all():
-                raise DataError(path, "contains NaN or Inf", key=key)
-            raw_mask = file_masks.get(f"{mask_prefix}_{layout.name}", default_masks[layout.name])
+                raise DataError(path, "contains NaN or Inf", key=file_key)
+            raw_mask = file_masks.get(mask_key, default_masks[layout.name])
             if np.shape(raw_mask) != (layout.dim,):
-                raise DataError(path, f"mask must have shape ({layout.dim},)", key=f"masks/{mask_prefix}_{layout.name}")
-            vectors[key] = representation.encode(layout, raw)
-            masks[key] = representation.encode_mask(layout, raw_mask)
+                raise DataError(path, f"expected shape ({layout.dim},)", key=f"{schema.MASK_GROUP}/{mask_key}")
+            vectors[f"{kind}.{layout.name}"] = representation.encode(layout, raw)
+            masks[f"{kind}.{layout.name}"] = representation.encode_mask(layout, raw_mask)
     return EpisodeRecord(path, directory, embodiment.name, length, views, signature, vectors, masks)
 
 

@@ -90,6 +90,7 @@ def _data_loader(dataset: EpisodeDataset, batch_sampler: Sampler, num_workers: i
         worker_init_fn=seed_worker,
         generator=torch.Generator().manual_seed(seed),
         persistent_workers=num_workers > 0,
+        multiprocessing_context="forkserver" if num_workers > 0 else None,
     )
 
 

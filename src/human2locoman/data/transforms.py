@@ -18,6 +18,8 @@ IMAGENET_MEAN = np.array([0.485, 0.456, 0.406], dtype=np.float32)
 IMAGENET_STD = np.array([0.229, 0.224, 0.225], dtype=np.float32)
 _SCALE = (1.0 / (255.0 * IMAGENET_STD)).astype(np.float32)
 _SHIFT = (IMAGENET_MEAN / IMAGENET_STD).astype(np.float32)
+_LOOKUP = np.arange(256, dtype=np.float32)[None, :] * _SCALE[:, None] - _SHIFT[:, None]
+"""``(3, 256)``: the normalised value of each uint8 level per channel."""
 _LUMA = np.array([0.299, 0.587, 0.114], dtype=np.float32)
 
 
@@ -32,9 +34,17 @@ def resize(frame: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 
 
 def normalize_image(frame: np.ndarray) -> np.ndarray:
-    """``(H, W, 3)`` RGB in 0..255 (uint8 or float) -> ``(3, H, W)`` float32, ``(x / 255 - mean) / std``."""
-    out = frame.astype(np.float32) * _SCALE - _SHIFT
-    return np.ascontiguousarray(out.transpose(2, 0, 1))
+    """``(H, W, 3)`` RGB in 0..255 (uint8 or float) -> ``(3, H, W)`` float32, ``(x / 255 - mean) / std``.
+
+    uint8 frames go through a per-channel lookup table (exact, and a few times faster than arithmetic).
+    """
+    chw = frame.transpose(2, 0, 1)
+    if frame.dtype == np.uint8:
+        out = np.empty(chw.shape, dtype=np.float32)
+        for channel in range(3):
+            np.take(_LOOKUP[channel], chw[channel], out=out[channel])
+        return out
+    return np.ascontiguousarray(chw.astype(np.float32) * _SCALE[:, None, None] - _SHIFT[:, None, None])
 
 
 @dataclass(frozen=True)
