@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "human2locoman.teleop.cli",
     "human2locoman.tasks.cli",
     "human2locoman.deploy.cli",
+    "human2locoman.evaluation.cli",
     "human2locoman.demo",
 )
 
