@@ -49,5 +49,6 @@ def make_task(
     chosen = object_set or ("human" if body == "human" else "robot")
     if chosen not in OBJECT_SETS:
         raise ConfigError(f"object set must be one of {', '.join(OBJECT_SETS)}, got {chosen!r}")
-    task: Task = TASKS[name](load_config(name, config_path), body, mode, chosen)
+    config = load_config(name, config_path)
+    task: Task = TASKS[name](config, body, mode, chosen)
     return task

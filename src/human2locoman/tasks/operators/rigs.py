@@ -29,6 +29,8 @@ ROBOT_HEAD = (0.0, 0.0, 1.6)
 ROBOT_WRISTS = {"right": (0.35, -0.2, 1.25), "left": (0.35, 0.2, 1.25)}
 ROBOT_OPEN_GRIP_RAD = 0.8
 """Gripper angle the robot operator opens to before a grasp (wide enough for the toys, not hitting the ground)."""
+TURN_S = 1.0
+"""The human turns the wrist to the pinch yaw over the first second (while reaching)."""
 
 
 class Rig(Protocol):
@@ -42,7 +44,7 @@ class Rig(Protocol):
 
     def rest(self, hand: Hand) -> np.ndarray: ...
 
-    def wrist(self, hand: Hand, grasp_point: np.ndarray) -> np.ndarray: ...
+    def wrist(self, hand: Hand, grasp_point: np.ndarray, t: float) -> np.ndarray: ...
 
     def pinch(self, grip_open: bool) -> float: ...
 
@@ -54,23 +56,28 @@ def pinch_for_angle(config: MappingConfig, angle: float) -> float:
 
 
 class HumanRig:
-    """The simulated human (``env.agent`` a ``HumanDemonstrator``); ``widths[hand]`` is the object width
-    each hand pinches (m), which sets where the fingertips meet."""
+    """The simulated human (``env.agent`` a ``HumanDemonstrator``); ``pinches[hand] = (yaw, width)``: the wrist
+    turns by ``yaw`` (rad, about z) and to ``grasp_pitch`` over the first ``TURN_S`` to pinch an object ``width`` m wide there."""
 
     hover = (0.06, 0.1)
     lift_m = 0.12
     drop_clearance_m = 0.06
     reach_error_m = 0.015
     grasp_above_centre_m = 0.01
+    grasp_pitch = 0.15
+    """Wrist pitch (rad) while working: the thumb-index pinch is then about level."""
 
-    def __init__(self, env: Any, widths: Mapping[str, float], mapping: MappingConfig | None = None) -> None:
+    def __init__(
+        self, env: Any, pinches: Mapping[str, tuple[float, float]], mapping: MappingConfig | None = None
+    ) -> None:
         self.mapping = mapping or MappingConfig()
+        self._yaws = {hand: pinches[hand][0] if hand in pinches else 0.0 for hand in HANDS}
         self._reset = env.default_command()
         self._head = geometry.xyzrpy_to_pose(self._reset[0:6])
         self._wrists = {
             hand: geometry.xyzrpy_to_pose(self._reset[6 + 6 * i : 12 + 6 * i]) for i, hand in enumerate(HANDS)
         }
-        self._offsets = {hand: env.agent.pinch_point(hand, widths.get(hand, 0.03)) for hand in HANDS}
+        self._offsets = {hand: env.agent.pinch_point(hand, pinches.get(hand, (0.0, 0.03))[1]) for hand in HANDS}
 
     def head(self, t: float) -> np.ndarray:
         return self._head
@@ -79,8 +86,11 @@ class HumanRig:
         wrist = self._wrists[hand]
         return wrist[:3, :3] @ self._offsets[hand] + wrist[:3, 3]
 
-    def wrist(self, hand: Hand, grasp_point: np.ndarray) -> np.ndarray:
-        rotation = self._wrists[hand][:3, :3]
+    def wrist(self, hand: Hand, grasp_point: np.ndarray, t: float) -> np.ndarray:
+        turn = min(1.0, t / TURN_S)
+        rest = self._wrists[hand][:3, :3]
+        pitch = geometry.rot_y(turn * (self.grasp_pitch - geometry.matrix_to_rpy(rest)[1]))
+        rotation = geometry.rot_z(turn * self._yaws[hand]) @ rest @ pitch
         return geometry.make_pose(rotation, grasp_point - rotation @ self._offsets[hand])
 
     def idle(self, hand: Hand) -> np.ndarray:
@@ -111,7 +121,7 @@ class RobotRig:
         i = HANDS.index(hand)
         return np.asarray(self._p0[6 + 6 * i : 9 + 6 * i], dtype=np.float64).copy()
 
-    def wrist(self, hand: Hand, grasp_point: np.ndarray) -> np.ndarray:
+    def wrist(self, hand: Hand, grasp_point: np.ndarray, t: float) -> np.ndarray:
         displacement = (np.asarray(grasp_point) - self.rest(hand)) / self.mapping.eef_translation_scale
         return geometry.make_pose(np.eye(3), np.asarray(ROBOT_WRISTS[hand]) + displacement)
 
@@ -141,7 +151,7 @@ class PathOperator(ScriptedOperator):
         if hand not in self.paths:
             return np.asarray(self.rig.idle(hand))
         position, _ = self.paths[hand].at(t)
-        return np.asarray(self.rig.wrist(hand, position + self.styles[hand].tremor(t)))
+        return np.asarray(self.rig.wrist(hand, position + self.styles[hand].tremor(t), t))
 
     def pinch_distance(self, hand: Hand, t: float) -> float:
         grip_open = self.paths[hand].at(t)[1] if hand in self.paths else True

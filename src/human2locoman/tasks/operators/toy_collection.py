@@ -24,8 +24,8 @@ def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: Any) ->
     """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
     rng = np.random.default_rng([plan.seed, 0x70C])
     if env.config.embodiment == "human":
-        widths = {hand: _depth(toy, plan.object_poses[toy.name][5]) for hand, toy in plan.targets.items()}
-        rig: Any = HumanRig(env, widths)
+        pinches = {hand: _pinch(toy, plan.object_poses[toy.name][5]) for hand, toy in plan.targets.items()}
+        rig: Any = HumanRig(env, pinches)
     else:
         rig = RobotRig(env)
     to_unified = geometry.pose_inverse(env.agent.unified_frame)
@@ -67,8 +67,11 @@ def _pick_and_place(
     return path
 
 
-def _depth(toy: Any, yaw: float) -> float:
-    """Extent (m) of ``toy`` along the unified x axis at ``yaw``: the human pinches front to back."""
+
+def _pinch(toy: Any, yaw: float) -> tuple[float, float]:
+    """``(wrist yaw, width)`` (rad, m) to pinch ``toy`` resting at ``yaw`` across its narrow side (the human
+    pinches along the wrist's x axis)."""
     if toy.shape != "box":
-        return float(toy.grasp_width)
-    return float(2.0 * (toy.size[0] * abs(np.cos(yaw)) + toy.size[1] * abs(np.sin(yaw))))
+        return 0.0, float(toy.grasp_width)
+    narrow = yaw if toy.size[0] <= toy.size[1] else yaw + np.pi / 2.0
+    return float((narrow + np.pi / 2.0) % np.pi - np.pi / 2.0), float(toy.grasp_width)
