@@ -140,7 +140,10 @@ def transition_keyframes(start: str, goal: str, seconds: float) -> list[Keyframe
     if start != "stance" and goal != "stance":
         return transition_keyframes(start, "stance", seconds) + transition_keyframes("stance", goal, seconds)
     if start == "bimanual":
-        raise ConfigError("bimanual -> stance is not scripted (the robot cannot stand up from sitting); use reset")
+        raise ConfigError(
+            "bimanual -> stance is not scripted: sitting, the centre of mass lies between the trunk's rear corners "
+            "and the hind knees, and no slow motion of the legs lifts it onto four feet; use reset()"
+        )
     if goal == "bimanual":
         both = (True, True)
         return [
