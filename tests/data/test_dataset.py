@@ -15,7 +15,7 @@ from human2locoman.data.dataset import DataConfig, SampleKey
 from human2locoman.data.episode import EpisodeFile, write_episode
 from human2locoman.data.loader import build_loaders, load_records, split_episodes
 from human2locoman.data.synthetic import make_episode, write_dataset
-from human2locoman.data.transforms import IMAGENET_MEAN, IMAGENET_STD
+from human2locoman.data.transforms import IMAGENET_MEAN, IMAGENET_STD, Augmentation, normalize_image
 from human2locoman.embodiments import default_registry
 from human2locoman.errors import ConfigError, DataError
 
@@ -252,3 +252,15 @@ def test_view_without_training_size_and_weight_count(tmp_path: Path) -> None:
         build_loaders([directory], config(image_sizes={"main": (8, 16)}), 2, 0, 0, progress=False)
     with pytest.raises(ConfigError, match="dataset_weights"):
         build_loaders([directory], config(dataset_weights=(1.0, 2.0)), 2, 0, 0, progress=False)
+
+
+def test_augmentation_keeps_size_and_range() -> None:
+    frame = np.random.default_rng(0).integers(0, 256, size=(12, 20, 3), dtype=np.uint8)
+    augmentation = Augmentation(color_jitter=0.5, random_crop=0.6)
+    out = augmentation(frame, np.random.default_rng(1))
+    assert out.shape == frame.shape and out.dtype == np.float32
+    assert out.min() >= 0.0 and out.max() <= 255.0
+    assert not np.array_equal(out, frame.astype(np.float32))
+    np.testing.assert_array_equal(out, augmentation(frame, np.random.default_rng(1)))
+    np.testing.assert_array_equal(normalize_image(frame), normalize_image(frame.astype(np.float32)))
+    assert not Augmentation().enabled and augmentation.enabled

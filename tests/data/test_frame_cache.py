@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
 
 import h5py
@@ -148,3 +149,18 @@ def test_cache_dir_option_and_skip_bad_in_the_loader(tmp_path: Path) -> None:
     assert [r.path for r in loaders.train_dataset.records] == paths[:2]
     assert not (directory / ".h2l_cache").exists()
     assert len(list((tmp_path / "elsewhere").glob("robot-*/*.json"))) == 2
+
+
+def test_unwritable_cache_dir_falls_back_to_decoding(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    directory = tmp_path / "robot"
+    write(directory, episodes=1)
+    (tmp_path / "file.txt").write_text("a file, not a directory")
+    options = DataConfig(
+        chunk_size=4, image_sizes={"main": SIZE, "wrist": (8, 8)}, val_fraction=0.0, cache_dir=tmp_path / "file.txt"
+    )
+    with caplog.at_level(logging.WARNING):
+        loaders = build_loaders([directory], options, 2, 0, 0, progress=False)
+    assert any("decoding frames per sample" in message for message in caplog.messages)
+    options.cache = "off"
+    decoded = build_loaders([directory], options, 2, 0, 0, progress=False)
+    assert torch.equal(loaders.train_dataset[3]["obs.main"], decoded.train_dataset[3]["obs.main"])
