@@ -23,7 +23,10 @@ def test_every_seed_places_toys_inside_their_areas_without_overlap(body: str, mo
     for seed in range(200):
         plan = task.sample_episode(seed)
         assert set(plan.targets) == set(task.hands)
-        placed = [(plan.object_poses[toy.name], toy, area) for toy, area in zip(plan.targets.values(), task.layout.areas)]
+        placed = [
+            (plan.object_poses[toy.name], toy, area)
+            for toy, area in zip(plan.targets.values(), task.layout.areas, strict=True)
+        ]
         for pose, toy, area in placed:
             assert area.contains(pose[:2], margin=toy.radius - 1e-9)
             assert pose[2] == pytest.approx(area.z + toy.half_height)

@@ -23,7 +23,9 @@ def register(subparsers: Any) -> None:
     scripted.add_argument("--task-config", type=Path, default=None, help="your own task YAML instead of the preset")
     scripted.add_argument("--mode", choices=MODES, default="unimanual-right")
     scripted.add_argument("--embodiment", choices=("human", "locoman"), default="human")
-    scripted.add_argument("--object-set", choices=("robot", "human", "ood"), default=None, help="default: by embodiment")
+    scripted.add_argument(
+        "--object-set", choices=("robot", "human", "ood"), default=None, help="default: by embodiment"
+    )
     scripted.add_argument("--episodes", type=int, required=True, help="successful demonstrations wanted in --out")
     scripted.add_argument("--out", type=Path, required=True, help="episode directory (resumes; skips tried seeds)")
     scripted.add_argument("--workers", type=int, default=1, help="parallel processes")

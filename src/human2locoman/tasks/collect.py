@@ -19,7 +19,7 @@ import multiprocessing as mp
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Generator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -128,7 +128,10 @@ class Demonstrator:
         path = None
         if recorder is not None:
             recorder.metadata.update({"success": int(result.success), "task_score": result.score, "seed": seed})
-            path = recorder.save() if (result.success or self.config.keep_failures) else recorder.discard()
+            if result.success or self.config.keep_failures:
+                path = recorder.save()
+            else:
+                recorder.discard()
         return EpisodeOutcome(seed=seed, result=result, steps=steps, path=path)
 
     def close(self) -> None:
@@ -222,7 +225,7 @@ def _progress(total: int, enabled: bool) -> Any:
     return tqdm(total=total, desc="demonstrations", unit="ep", disable=not enabled)
 
 
-def _outcomes(config: CollectConfig, stage: Path, seeds: list[int]) -> Iterator[EpisodeOutcome]:
+def _outcomes(config: CollectConfig, stage: Path, seeds: list[int]) -> Generator[EpisodeOutcome, None, None]:
     """Outcomes in seed order, from one process or a pool (each worker stages files in its own folder)."""
     if config.workers == 1:
         demonstrator = Demonstrator(config, stage / "0")

@@ -134,7 +134,7 @@ class ToyCollection(Task):
         return Layout(areas, basket, fixtures)
 
     def objects(self) -> tuple[ObjectSpec, ...]:
-        toys = tuple(toy.spec(tuple(park_pose(i, toy)[:3])) for i, toy in enumerate(self.toys))  # type: ignore[arg-type]
+        toys = tuple(toy.spec(tuple(park_pose(i, toy)[:3])) for i, toy in enumerate(self.toys))
         return (*self.layout.fixtures, *self.layout.basket.fixtures(), *toys)
 
     def sample_episode(self, seed: int) -> EpisodePlan:

@@ -57,7 +57,8 @@ def pinch_for_angle(config: MappingConfig, angle: float) -> float:
 
 class HumanRig:
     """The simulated human (``env.agent`` a ``HumanDemonstrator``); ``pinches[hand] = (yaw, width)``: the wrist
-    turns by ``yaw`` (rad, about z) and to ``grasp_pitch`` over the first ``TURN_S`` to pinch an object ``width`` m wide there."""
+    turns by ``yaw`` (rad, about z) and to ``grasp_pitch`` over the first ``TURN_S`` to pinch an object
+    ``width`` m wide there."""
 
     hover = (0.06, 0.1)
     lift_m = 0.12

@@ -67,7 +67,6 @@ def _pick_and_place(
     return path
 
 
-
 def _pinch(toy: Any, yaw: float) -> tuple[float, float]:
     """``(wrist yaw, width)`` (rad, m) to pinch ``toy`` resting at ``yaw`` across its narrow side (the human
     pinches along the wrist's x axis)."""

@@ -1,0 +1,71 @@
+"""Demonstration generation: frames/s of scripted toy-collection demonstrations at the quick resolution.
+
+Runs ``collect`` for human TC-Uni with 1 and 2 worker processes (JPEG, 30 Hz, 120x320 main view), three
+times each, and the 20-seed in-distribution success rate of the human and robot operators.
+Prints a markdown section for benchmarks/RESULTS.md.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from human2locoman.tasks.collect import CollectConfig, Demonstrator, collect  # noqa: E402
+
+EPISODES = 4
+REPEATS = 3
+RATE_SEEDS = 20
+
+
+def frames_per_second(workers: int) -> tuple[float, float]:
+    """Median frames/s and s/trajectory over ``REPEATS`` runs of ``EPISODES`` demonstrations."""
+    rates, per_episode = [], []
+    for _ in range(REPEATS):
+        with tempfile.TemporaryDirectory() as out:
+            config = CollectConfig(episodes=EPISODES, out=Path(out), workers=workers, progress=False)
+            start = time.perf_counter()
+            entries = collect(config)
+            elapsed = time.perf_counter() - start
+        rates.append(sum(e["steps"] for e in entries) / elapsed)
+        per_episode.append(elapsed / sum(1 for e in entries if e["success"]))
+    return statistics.median(rates), statistics.median(per_episode)
+
+
+def success_rate(body: str) -> float:
+    demonstrator = Demonstrator(CollectConfig(body=body, mode="unimanual-right"))
+    try:
+        return sum(demonstrator.run(seed).result.success for seed in range(RATE_SEEDS)) / RATE_SEEDS
+    finally:
+        demonstrator.close()
+
+
+def main() -> None:
+    lines = [
+        "## Demonstration generation",
+        "",
+        f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs (shared), Python "
+        f"{sys.version.split()[0]}. Command: `.venv/bin/python benchmarks/bench_collect.py`.",
+        f"Human TC-Uni, quick resolution (main 120x320 JPEG), 30 Hz, {EPISODES} demonstrations per run, "
+        f"median of {REPEATS} runs (process start-up and env build included).",
+        "",
+        "| workers | frames/s | s per trajectory | 300 trajectories |",
+        "|---|---|---|---|",
+    ]
+    for workers in (1, 2):
+        fps, seconds = frames_per_second(workers)
+        lines.append(f"| {workers} | {fps:.0f} | {seconds:.2f} | {300 * seconds / 60:.1f} min |")
+    lines += ["", f"Operator success, {RATE_SEEDS} in-distribution seeds (TC-Uni right):", ""]
+    for body in ("human", "locoman"):
+        lines.append(f"- {body}: {100 * success_rate(body):.0f}%")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
