@@ -17,7 +17,7 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from human2locoman.tasks.collect import CollectConfig, Demonstrator, collect  # noqa: E402
+from human2locoman.tasks.collect import CollectConfig, Demonstrator, collect
 
 EPISODES = 4
 REPEATS = 3
@@ -64,7 +64,7 @@ def main() -> None:
     lines += ["", f"Operator success, {RATE_SEEDS} in-distribution seeds (TC-Uni right):", ""]
     for body in ("human", "locoman"):
         lines.append(f"- {body}: {100 * success_rate(body):.0f}%")
-    print("\n".join(lines))
+    sys.stdout.write("\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":
