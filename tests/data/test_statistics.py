@@ -109,3 +109,20 @@ def test_bad_statistics_files_raise_data_errors(tmp_path: Path) -> None:
     other.write_text(json.dumps({"format": "something-else"}))
     with pytest.raises(DataError, match="not a statistics file"):
         Statistics.load(other)
+
+
+def test_given_statistics_replace_fitting(tmp_path: Path) -> None:
+    write_offset_episodes(tmp_path / "robot", 3)
+    options = DataConfig(chunk_size=4, image_sizes={"main": (4, 8), "wrist": (4, 4)}, val_fraction=0.0)
+    fitted = build_loaders([tmp_path / "robot"], options, 2, 0, 0, progress=False)
+    raw = fitted.statistics.to_dict()
+    raw["embodiments"][ROBOT]["obs.body"]["mean"][0] += 500.0
+    given = Statistics.from_dict(raw)
+    loaders = build_loaders([tmp_path / "robot"], options, 2, 0, 0, statistics=given, progress=False)
+    assert loaders.statistics is given
+    std = given.get(ROBOT, "obs.body").std[0]
+    shift = fitted.train_dataset[5]["obs.body"][0] - loaders.train_dataset[5]["obs.body"][0]
+    assert float(shift) == pytest.approx(500.0 / std, rel=1e-4)
+    del raw["embodiments"][ROBOT]["obs.eef"]
+    with pytest.raises(ConfigError, match=r"obs\.eef"):
+        build_loaders([tmp_path / "robot"], options, 2, 0, 0, statistics=Statistics.from_dict(raw), progress=False)

@@ -51,13 +51,16 @@ def build_loaders(
     seed: int,
     embodiments: Sequence[str] | None = None,
     *,
+    statistics: Statistics | None = None,
     registry: Registry | None = None,
     progress: bool = True,
 ) -> Loaders:
     """Training and validation loaders over the episodes of ``dirs`` (each directory one dataset).
 
-    ``embodiments`` restricts which embodiments are loaded. The validation loader (None when
-    ``data.val_fraction`` leaves no episode out) runs in a fixed order without augmentation.
+    ``embodiments`` restricts which embodiments are loaded. ``statistics`` (e.g. a checkpoint's, to
+    resume) replaces fitting them on the training split. The validation loader (None when
+    ``data.val_fraction`` leaves no episode out) runs in a fixed order without augmentation. Batches
+    and augmentation derive from ``seed``: under DDP give each rank its own (e.g. ``seed + rank``).
     """
     registry = registry or default_registry()
     if batch_size < 1 or num_workers < 0:
@@ -69,7 +72,8 @@ def build_loaders(
     frames, records = _frame_sources(dirs, records, data, registry, progress)
     _check_embodiments(records, dirs, embodiments)
     train, val = split_episodes(records, dirs, data.val_fraction, data.split_seed)
-    statistics = Statistics.fit(((r.embodiment, r.vectors, r.masks) for r in train), std_floor=data.std_floor)
+    if statistics is None:
+        statistics = Statistics.fit(((r.embodiment, r.vectors, r.masks) for r in train), std_floor=data.std_floor)
     train_dataset = EpisodeDataset(train, statistics, data, frames, augment=True, seed=seed)
     train_sampler = EmbodimentBatchSampler(train_dataset, batch_size, seed=seed, weights=data.dataset_weights)
     train_loader = _data_loader(train_dataset, train_sampler, num_workers, seed)
