@@ -60,7 +60,8 @@ def build_loaders(
     ``embodiments`` restricts which embodiments are loaded. ``statistics`` (e.g. a checkpoint's, to
     resume) replaces fitting them on the training split. The validation loader (None when
     ``data.val_fraction`` leaves no episode out) runs in a fixed order without augmentation. Batches
-    and augmentation derive from ``seed``: under DDP give each rank its own (e.g. ``seed + rank``).
+    and augmentation derive from ``seed`` only, so ranks with the same seed draw the same global batches
+    (slice them per rank); the frame cache is built once under a file lock when ranks start together.
     """
     registry = registry or default_registry()
     if batch_size < 1 or num_workers < 0:
