@@ -84,7 +84,8 @@ class BridgeConfig:
 
     ``fps``: the control rate (the smoothing period); ``smoothing``: bounded-speed approach of each command
     (None: send targets as they are, when the real stack smooths); ``connect_timeout_s``: how long
-    :meth:`BridgeRobot.reset` waits for the first observation."""
+    :meth:`BridgeRobot.reset` waits for the first observation; ``observation_timeout_s``: with no new
+    observation for that long the runner is blind and sends nothing (the robot holds its command)."""
 
     address: str = DEFAULT_ADDRESS
     command_address: str | None = None
@@ -92,6 +93,7 @@ class BridgeConfig:
     fps: float = 60.0
     smoothing: SmoothingConfig | None = field(default_factory=SmoothingConfig)
     connect_timeout_s: float = 5.0
+    observation_timeout_s: float = 0.5
     max_observation_bytes: int = MAX_OBSERVATION_BYTES
 
     def __post_init__(self) -> None:
@@ -101,8 +103,9 @@ class BridgeConfig:
             raise ConfigError(f"bridge address {self.address} is not local: pass the robot's token (--token)")
         if not (np.isfinite(self.fps) and self.fps > 0):
             raise ConfigError(f"bridge fps must be positive, got {self.fps}")
-        if self.connect_timeout_s <= 0:
-            raise ConfigError(f"bridge connect_timeout_s must be positive, got {self.connect_timeout_s}")
+        for name in ("connect_timeout_s", "observation_timeout_s"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"bridge {name} must be positive, got {getattr(self, name)}")
         if self.max_observation_bytes <= 0:
             raise ConfigError(f"bridge max_observation_bytes must be positive, got {self.max_observation_bytes}")
 
@@ -133,6 +136,7 @@ class BridgeRobot:
         self.filter = StreamFilter("bridge observations", config.max_observation_bytes)
         self.unsent = 0
         self.stale_ticks = 0
+        self.blind_ticks = 0
         self._session = _session()
         self._seq = 0
         self._observations: zmq.Socket[bytes] = zmq.Context.instance().socket(zmq.SUB)
@@ -147,6 +151,8 @@ class BridgeRobot:
         self._observations.connect(config.address)
         self._commands.connect(config.commands_to)
         self._latest: ObservationMessage | None = None
+        self._received_at = 0.0
+        self._blind = False
         self._command = np.zeros(COMMAND_DIM)
         self._default = np.zeros(COMMAND_DIM)
 
@@ -174,10 +180,20 @@ class BridgeRobot:
         return self._default.copy()
 
     def step(self, command: np.ndarray) -> Observation:
-        """Send ``command (20,)`` (clipped, smoothed) without waiting; the newest observation (the previous
-        one, counted in ``stale_ticks``, when none arrived since)."""
+        """Read the newest observation (the previous one, counted in ``stale_ticks``, when none arrived),
+        then send ``command (20,)`` clipped and smoothed, without waiting. While blind (no observation for
+        ``observation_timeout_s``, counted in ``blind_ticks``) nothing is sent: the robot holds."""
         if self._latest is None:
             raise RuntimeError("call reset() first")
+        if not self._drain():
+            self.stale_ticks += 1
+        blind = time.monotonic() - self._received_at > self.config.observation_timeout_s
+        if blind != self._blind:
+            LOG.warning("bridge: %s", "no observations: holding the last command" if blind else "observations back")
+            self._blind = blind
+        if blind:
+            self.blind_ticks += 1
+            return self._latest.observation()
         goal = clip_command(command, self.embodiment.mode)
         if self.config.smoothing is not None:
             goal = step_command(self._command, goal, 1.0 / self.config.fps, self.config.smoothing)
@@ -188,8 +204,6 @@ class BridgeRobot:
             self._command = goal
         except zmq.Again:
             self.unsent += 1
-        if not self._drain():
-            self.stale_ticks += 1
         return self._latest.observation()
 
     def accepted_command(self) -> np.ndarray:
@@ -210,7 +224,7 @@ class BridgeRobot:
                 return fresh
             message = self.filter.admit(frames, decode_observation)
             if message is not None:
-                self._latest, fresh = message, True
+                self._latest, self._received_at, fresh = message, time.monotonic(), True
 
 
 class FakeRobot:
