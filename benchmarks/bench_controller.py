@@ -82,7 +82,8 @@ def main() -> None:
         "## Controller",
         "",
         f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs (shared), "
-        f"Python {sys.version.split()[0]}, MuJoCo {mujoco.__version__}.",
+        f"Python {sys.version.split()[0]}, MuJoCo {mujoco.__version__}, load average (1 min) {os.getloadavg()[0]:.1f} "
+        "at start.",
         "Command: `.venv/bin/python benchmarks/bench_controller.py` "
         f"(unimanual-right, {SECONDS:.0f} s simulated, command changed at 30 Hz, median of {RUNS} runs).",
         "",
@@ -98,7 +99,12 @@ def main() -> None:
             f"| {med['check_median_ms']:.2f} | {med['steps_per_s']:.0f} | {med['steps_per_s'] / 13.33:.0f} |"
         )
     bare = statistics.median(run_bare() for _ in range(RUNS))
-    lines += ["", f"Bare `mj_step` on the same model (no controller): {bare:.0f} steps/s.", ""]
+    lines += [
+        "",
+        f"Bare `mj_step` on the same model (no controller): {bare:.0f} steps/s. "
+        f"Load average (1 min) at the end: {os.getloadavg()[0]:.1f}.",
+        "",
+    ]
     sys.stdout.write("\n".join(lines) + "\n")
 
 

@@ -101,7 +101,11 @@ def main() -> int:
             f"| {label} | {env_wall:.1f} / {env_cpu:.1f} | {physics_wall:.1f} / {physics_cpu:.1f} "
             f"| {render_ms[0]:.2f} / {render_ms[1]:.2f} |"
         )
-    lines += ["", "Goal: >= 60 env steps/s for the robot unimanual quick case on 2 cores."]
+    lines += [
+        "",
+        f"Load average (1 min) at the end: {os.getloadavg()[0]:.1f}.",
+        "Goal: >= 60 env steps/s for the robot unimanual quick case on 2 cores.",
+    ]
     sys.stdout.write("\n".join(lines) + "\n")
     return 0
 
