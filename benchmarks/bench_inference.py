@@ -31,6 +31,11 @@ CHUNK = 60
 SIZES = {"small": {"main": (120, 320), "wrist": (120, 160)}, "full": {"main": (480, 1280), "wrist": (480, 640)}}
 REFERENCE_MS = {"small": 86, "full": 658}
 GOAL_MS = {"small": 30, "full": 300}
+VARIANTS = (  # (backbone_norm, channels_last, precisions)
+    ("group", False, ("fp32", "bf16")),
+    ("group", True, ("fp32", "bf16")),
+    ("frozen_batch", True, ("fp32", "bf16")),
+)
 
 
 def identity_statistics() -> Statistics:
@@ -58,37 +63,39 @@ def observation(rng: np.random.Generator) -> dict[str, dict[str, np.ndarray]]:
     }
 
 
-def latency_ms(runner: InferencePolicy, obs: dict, runs: int, warmup: int) -> tuple[float, float]:
+def latency_ms(runner: InferencePolicy, obs: dict, runs: int, warmup: int) -> tuple[float, float, float]:
+    """Median and p90 wall-clock ms, and median CPU ms of this process, of one ``predict_chunk``."""
     for _ in range(warmup):
         runner.predict_chunk(obs)
-    times = []
+    wall, cpu = [], []
     for _ in range(runs):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         runner.predict_chunk(obs)
-        times.append((time.perf_counter() - start) * 1e3)
-    return statistics.median(times), float(np.percentile(times, 90))
+        wall.append((time.perf_counter() - start) * 1e3)
+        cpu.append((time.process_time() - start_cpu) * 1e3)
+    return statistics.median(wall), float(np.percentile(wall, 90)), statistics.median(cpu)
 
 
-def report(rows: list, counts: dict[str, dict[str, int]], runs: int, warmup: int) -> str:
+def report(rows: list, counts: dict[str, dict[str, int]], args: argparse.Namespace, load_before: float) -> str:
     cpu = platform.processor() or platform.machine()
+    runs, warmup = args.runs, args.warmup
     lines = [
-        "## Inference",
-        "",
-        f"Machine: {cpu}, {os.cpu_count()} logical CPUs, torch {torch.__version__} with 2 threads, Python "
-        f"{platform.python_version()}, load average {os.getloadavg()[0]:.1f} at the end (shared machine).",
-        f"Command: `.venv/bin/python benchmarks/bench_inference.py --runs {runs}`.",
+        f"Machine: {cpu}, {os.cpu_count()} logical CPUs, torch {torch.__version__} with {args.threads} thread(s), "
+        f"Python {platform.python_version()}, load average {load_before:.1f} before / {os.getloadavg()[0]:.1f} after.",
+        f"Command: `.venv/bin/python benchmarks/bench_inference.py --runs {runs} --threads {args.threads}`.",
         f"MXT (paper defaults), {EMBODIMENT}, chunk {CHUNK}, batch 1: `InferencePolicy.predict_chunk` end to end "
         f"(raw 480x1280 + 480x640 uint8 in, resized; physical units out), median and p90 of {runs} calls "
         f"after {warmup} warm-up calls.",
         "",
-        "| image size (main + wrist) | precision | channels_last | median ms | p90 ms | goal ms | reference ms |",
-        "|---|---|---|---|---|---|---|",
+        "| image size (main + wrist) | backbone norm | precision | channels_last | median ms | p90 ms "
+        "| CPU ms | goal ms | reference ms |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for size_name, sizes, precision, channels_last, median, p90 in rows:
+    for size_name, sizes, norm, precision, channels_last, median, p90, cpu_ms in rows:
         shape = f"{sizes['main'][0]}x{sizes['main'][1]} + {sizes['wrist'][0]}x{sizes['wrist'][1]}"
         lines.append(
-            f"| {shape} | {precision} | {'on' if channels_last else 'off'} | {median:.1f} | {p90:.1f} "
-            f"| {GOAL_MS[size_name]} | {REFERENCE_MS[size_name]} |"
+            f"| {shape} | {norm} | {precision} | {'on' if channels_last else 'off'} | {median:.1f} | {p90:.1f} "
+            f"| {cpu_ms:.1f} | {GOAL_MS[size_name]} | {REFERENCE_MS[size_name]} |"
         )
     parts = sorted({p for c in counts.values() for p in c})
     lines += [
@@ -107,32 +114,29 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--warmup", type=int, default=5)
+    parser.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     args = parser.parse_args()
-    torch.set_num_threads(2)
+    torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     embodiment = default_registry()[EMBODIMENT]
     obs = observation(np.random.default_rng(0))
     stats = identity_statistics()
+    load_before = os.getloadavg()[0]
     rows = []
     for size_name, sizes in SIZES.items():
-        weights = None
-        for channels_last in (False, True):
-            policy = build_policy(
-                "mxt", {"channels_last": channels_last}, embodiments=[embodiment], image_sizes=sizes, chunk_size=CHUNK
-            )
-            if weights is None:
-                weights = policy.state_dict()
-            policy.load_state_dict(weights)
-            for bf16 in (False, True):
-                runner = InferencePolicy(policy, stats, EMBODIMENT, sizes, bf16=bf16)
-                median, p90 = latency_ms(runner, obs, args.runs, args.warmup)
-                rows.append((size_name, sizes, "bf16" if bf16 else "fp32", channels_last, median, p90))
+        for norm, channels_last, precisions in VARIANTS:
+            options = {"channels_last": channels_last, "backbone_norm": norm}
+            policy = build_policy("mxt", options, embodiments=[embodiment], image_sizes=sizes, chunk_size=CHUNK)
+            for precision in precisions:
+                runner = InferencePolicy(policy, stats, EMBODIMENT, sizes, bf16=precision == "bf16")
+                times = latency_ms(runner, obs, args.runs, args.warmup)
+                rows.append((size_name, sizes, norm, precision, channels_last, *times))
     counts = {}
     for name in available_policies():
         policy = build_policy(name, {}, embodiments=[embodiment], image_sizes=SIZES["small"], chunk_size=CHUNK)
         counts[name] = policy.parameter_counts()
 
-    sys.stdout.write(report(rows, counts, args.runs, args.warmup))
+    sys.stdout.write(report(rows, counts, args, load_before))
     return 0
 
 
