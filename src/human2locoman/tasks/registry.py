@@ -10,10 +10,11 @@ import yaml
 
 from human2locoman.errors import ConfigError
 from human2locoman.tasks.base import Task
+from human2locoman.tasks.pouring import Pouring
 from human2locoman.tasks.shoe_rack import ShoeRack
 from human2locoman.tasks.toy_collection import ToyCollection
 
-TASKS: dict[str, type[Any]] = {"toy_collection": ToyCollection, "shoe_rack": ShoeRack}
+TASKS: dict[str, type[Any]] = {"toy_collection": ToyCollection, "shoe_rack": ShoeRack, "pouring": Pouring}
 OBJECT_SETS = ("robot", "human", "ood")
 
 

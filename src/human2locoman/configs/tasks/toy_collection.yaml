@@ -52,12 +52,12 @@ scenes:
     bimanual:
       areas: [{center: [0.47, -0.24], half: [0.06, 0.07], z: 0.75}, {center: [0.47, 0.24], half: [0.06, 0.07], z: 0.75}]
       basket: {center: [0.47, 0.0], half: [0.07, 0.08], z: 0.75, height: 0.07}
-  locoman:  # on three legs; toys on a low platform in reach of the front manipulator, basket on the ground
+  locoman:  # on three legs; toys on a low platform ahead of the lifted gripper, basket on the ground beside it
     fixtures:
-      - {name: platform, shape: box, size: [0.07, 0.055, 0.05], pos: [0.51, -0.1, 0.05], rgba: [0.35, 0.55, 0.75, 1]}
+      - {name: platform, shape: box, size: [0.04, 0.045, 0.06], pos: [0.575, -0.075, 0.06], rgba: [0.35, 0.55, 0.75, 1]}
     unimanual:
-      areas: [{center: [0.51, -0.1], half: [0.045, 0.035], z: 0.1}]
-      basket: {center: [0.5, 0.02], half: [0.045, 0.045], z: 0.006, height: 0.085}
+      areas: [{center: [0.555, -0.07], half: [0.035, 0.04], z: 0.12}]
+      basket: {center: [0.53, 0.03], half: [0.045, 0.04], z: 0.006, height: 0.06}
     bimanual:
       areas: [{center: [0.45, -0.2], half: [0.04, 0.04], z: 0.0}, {center: [0.45, 0.2], half: [0.04, 0.04], z: 0.0}]
       basket: {center: [0.45, 0.0], half: [0.05, 0.06], z: 0.006, height: 0.08}

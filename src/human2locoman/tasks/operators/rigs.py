@@ -27,20 +27,30 @@ from human2locoman.teleop.xr import HANDS, Hand
 
 ROBOT_HEAD = (0.0, 0.0, 1.6)
 ROBOT_WRISTS = {"right": (0.35, -0.2, 1.25), "left": (0.35, 0.2, 1.25)}
-ROBOT_OPEN_GRIP_RAD = 0.8
-"""Gripper angle the robot operator opens to before a grasp (wide enough for the toys, not hitting the ground)."""
+ROBOT_OPEN_GRIP_RAD = 1.4
+"""Gripper angle the robot operator opens to before a grasp (about 6 cm between the pads)."""
 TURN_S = 1.0
 """The human turns the wrist to the pinch yaw over the first second (while reaching)."""
 
 
 class Rig(Protocol):
+    """Per embodiment: how far it hovers before a grasp (m, drawn per episode), lifts, clears the basket rim
+    and misses its first reach by."""
+
     hover: tuple[float, float]
     lift_m: float
     drop_clearance_m: float
     reach_error_m: float
-    grasp_above_centre_m: float
 
     def head(self, t: float) -> np.ndarray: ...
+
+    def grasp_target(self, hand: Hand, centre: np.ndarray, width: float) -> np.ndarray:
+        """``(3,)`` grasp point that holds an object at ``centre`` that is ``width`` m across the pinch."""
+        ...
+
+    def approach(self, hover_m: float, error: tuple[float, float]) -> np.ndarray:
+        """``(3,)`` offset from the grasp point where the hand first arrives, missing by ``error`` (m)."""
+        ...
 
     def rest(self, hand: Hand) -> np.ndarray: ...
 
@@ -65,6 +75,7 @@ class HumanRig:
     drop_clearance_m = 0.06
     reach_error_m = 0.015
     grasp_above_centre_m = 0.01
+    """The pinch closes a little above the centre, so the index tip stays off the table."""
     grasp_pitch = 0.15
     """Wrist pitch (rad) while working: the thumb-index pinch is then about level."""
 
@@ -82,6 +93,13 @@ class HumanRig:
 
     def head(self, t: float) -> np.ndarray:
         return self._head
+
+    def grasp_target(self, hand: Hand, centre: np.ndarray, width: float) -> np.ndarray:
+        return np.asarray(centre) + (0.0, 0.0, self.grasp_above_centre_m)
+
+    def approach(self, hover_m: float, error: tuple[float, float]) -> np.ndarray:
+        """From above (x and y missed)."""
+        return np.array([error[0], error[1], hover_m])
 
     def rest(self, hand: Hand) -> np.ndarray:
         wrist = self._wrists[hand]
@@ -104,11 +122,15 @@ class HumanRig:
 class RobotRig:
     """LocoMan teleoperated by eq. 1 from a standing operator (``env.agent`` a ``LocoManRobot``)."""
 
-    hover = (0.03, 0.04)
-    lift_m = 0.04
-    drop_clearance_m = 0.035
-    reach_error_m = 0.006
-    grasp_above_centre_m = 0.0
+    hover = (0.045, 0.06)
+    lift_m = 0.045
+    drop_clearance_m = 0.045
+    reach_error_m = 0.005
+    grasp_above_centre_m = 0.003
+    pad_offset_m = 0.015
+    """The fixed pad's inner face is this far to the side of the eef site (+y for the right gripper, -y left);
+    the jaw closes from the other side."""
+    pad_clearance_m = 0.004
 
     def __init__(self, env: Any, mapping: MappingConfig | None = None) -> None:
         self.mapping = mapping or MappingConfig()
@@ -117,6 +139,16 @@ class RobotRig:
 
     def head(self, t: float) -> np.ndarray:
         return self._head
+
+    def grasp_target(self, hand: Hand, centre: np.ndarray, width: float) -> np.ndarray:
+        """The object's side just clear of the fixed pad, so the closing jaw presses it against the pad."""
+        side = 1.0 if hand == "right" else -1.0
+        lateral = side * (width / 2.0 + self.pad_clearance_m - self.pad_offset_m)
+        return np.asarray(centre) + (0.0, lateral, self.grasp_above_centre_m)
+
+    def approach(self, hover_m: float, error: tuple[float, float]) -> np.ndarray:
+        """From behind, the open fingers pointing forward (y and z missed)."""
+        return np.array([-hover_m, error[0], abs(error[1])])
 
     def rest(self, hand: Hand) -> np.ndarray:
         i = HANDS.index(hand)

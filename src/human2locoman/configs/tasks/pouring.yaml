@@ -1,0 +1,39 @@
+# Pouring (paper Sec. IV-A, Pour-Bi). World frame: origin on the floor below the embodiment at reset,
+# x forward, y left, z up. Cups are upright cylinders (MuJoCo radius + half height), balls are spheres
+# (radius). Each scene has two areas, the right hand's cup first. Add a cup or a ball: append it to
+# `cups` / `balls` and name it in a set.
+lift: 0.04            # m above its resting height ...
+grasp_distance: 0.08  # ... and at most this far from the hand's grasp point: picked up
+upright_tilt: 0.25    # rad: placed when this upright ...
+rest_tolerance: 0.01  # ... within this of its resting height (m), and let go
+
+cups:
+  - {name: red_cup,    size: [0.028, 0.04],  rgba: [0.85, 0.2, 0.2, 1],   mass: 0.05}
+  - {name: blue_cup,   size: [0.028, 0.04],  rgba: [0.2, 0.35, 0.85, 1],  mass: 0.05}
+  - {name: white_cup,  size: [0.03, 0.038],  rgba: [0.93, 0.93, 0.9, 1],  mass: 0.05}
+  - {name: yellow_cup, size: [0.027, 0.042], rgba: [0.95, 0.85, 0.15, 1], mass: 0.05}
+  - {name: green_cup,  size: [0.029, 0.04],  rgba: [0.25, 0.7, 0.3, 1],   mass: 0.05}
+  - {name: pink_cup,   size: [0.028, 0.036], rgba: [0.95, 0.5, 0.7, 1],   mass: 0.05}
+  # out of distribution: a tall narrow glass (translucent) and a wide low mug (dark)
+  - {name: tall_glass, size: [0.024, 0.055], rgba: [0.7, 0.9, 0.95, 0.6], mass: 0.06}
+  - {name: wide_mug,   size: [0.036, 0.032], rgba: [0.12, 0.12, 0.14, 1], mass: 0.07}
+
+balls:
+  - {name: orange_ball, size: [0.02], rgba: [1.0, 0.55, 0.1, 1],  mass: 0.0027, friction: 0.8}
+  - {name: white_ball,  size: [0.02], rgba: [0.97, 0.97, 0.97, 1], mass: 0.0027, friction: 0.8}
+  - {name: green_ball,  size: [0.017], rgba: [0.3, 0.9, 0.3, 1],  mass: 0.0035, friction: 0.8}
+
+sets:
+  robot: {cups: [red_cup, blue_cup, white_cup], balls: [orange_ball]}
+  human: {cups: [red_cup, blue_cup, white_cup, yellow_cup, green_cup, pink_cup], balls: [orange_ball, white_ball]}
+  ood: {cups: [tall_glass, wide_mug], balls: [green_ball]}
+
+scenes:
+  human:  # standing at a table (top at 0.75 m)
+    fixtures:
+      - {name: table, shape: box, size: [0.3, 0.5, 0.375], pos: [0.6, 0.0, 0.375], rgba: [0.55, 0.4, 0.3, 1]}
+    areas: [{center: [0.47, -0.2], half: [0.07, 0.08], z: 0.75}, {center: [0.47, 0.2], half: [0.07, 0.08], z: 0.75}]
+  locoman:  # a low table in front of the two loco-manipulators
+    fixtures:
+      - {name: table, shape: box, size: [0.12, 0.32, 0.09], pos: [0.7, 0.0, 0.09], rgba: [0.55, 0.4, 0.3, 1]}
+    areas: [{center: [0.66, -0.17], half: [0.05, 0.06], z: 0.18}, {center: [0.66, 0.17], half: [0.05, 0.06], z: 0.18}]

@@ -1,0 +1,157 @@
+"""Pouring (paper Sec. IV-A, Pour-Bi): pick up two cups, pour a ball from one into the other, put both down.
+
+Bimanual only. Two cups of the set stand at random spots of two table areas (the right hand's and the
+left hand's); the ball starts in one of them (the *source*, either hand's), to be poured into the other
+(the *receiver*). Objects are single primitives (:class:`~human2locoman.sim.scene.ObjectSpec` is one geom
+per body), so a cup is a solid cylinder and the ball is *in* a cup when it lies within the cup's radius of
+its axis, no lower than its bottom and at most a ball diameter above its mouth (resting on it).
+
+Substeps: ``pick_up`` (both cups lifted ``lift`` above their resting height, each within
+``grasp_distance`` of its hand's grasp point), ``pour`` (the ball in the receiver, not in the source),
+``place`` (both cups upright within ``upright_tilt``, back at their resting height within
+``rest_tolerance``, let go, the ball still in the receiver).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from human2locoman.errors import ConfigError
+from human2locoman.sim.scene import ObjectSpec
+from human2locoman.tasks.base import (
+    Area,
+    EpisodePlan,
+    Item,
+    Task,
+    body_position,
+    fixture_from_dict,
+    grasp_point,
+    park_pose,
+    sample_positions,
+)
+from human2locoman.tasks.shoe_rack import body_rotation
+
+HANDS = ("right", "left")
+MOUTH_MARGIN_M = 0.005
+"""Slack (m) above a ball diameter over the mouth that still counts as in the cup."""
+
+
+def _items(config: dict[str, Any], key: str, shape: str) -> dict[str, Item]:
+    items = {}
+    for i, raw in enumerate(config.get(key, [])):
+        item = Item.from_dict({"shape": shape, **raw}, f"{key}[{i}]")
+        if item.shape != shape:
+            raise ConfigError(f"{key}[{i}]: must be a {shape}")
+        items[item.name] = item
+    return items
+
+
+def _chosen(items: dict[str, Item], names: Any, where: str, least: int) -> tuple[Item, ...]:
+    names = list(names or [])
+    missing = [name for name in names if name not in items]
+    if missing:
+        raise ConfigError(f"pouring: {where} names unknown objects {missing}")
+    if len(names) < least:
+        raise ConfigError(f"pouring: {where} needs at least {least} object(s)")
+    return tuple(items[name] for name in names)
+
+
+class Pouring(Task):
+    """Bimanual pouring for ``body`` with the cups and balls of ``object_set``."""
+
+    name = "pouring"
+    substeps = ("pick_up", "pour", "place")
+
+    def __init__(self, config: dict[str, Any], body: str, mode: str, object_set: str) -> None:
+        super().__init__(body, mode, object_set)
+        if mode != "bimanual":
+            raise ConfigError(f"pouring is a bimanual task, got mode {mode!r}")
+        self.config = config
+        sets = config.get("sets", {})
+        if object_set not in sets:
+            raise ConfigError(f"pouring: unknown object set {object_set!r} (known: {sorted(sets)})")
+        chosen = sets[object_set] or {}
+        self.cups = _chosen(_items(config, "cups", "cylinder"), chosen.get("cups"), f"sets.{object_set}.cups", 2)
+        self.balls = _chosen(_items(config, "balls", "sphere"), chosen.get("balls"), f"sets.{object_set}.balls", 1)
+        self.lift = float(config.get("lift", 0.04))
+        self.grasp_distance = float(config.get("grasp_distance", 0.08))
+        self.upright_tilt = float(config.get("upright_tilt", 0.25))
+        self.rest_tolerance = float(config.get("rest_tolerance", 0.01))
+        if min(self.lift, self.grasp_distance, self.upright_tilt, self.rest_tolerance) <= 0:
+            raise ConfigError("pouring: lift, grasp_distance, upright_tilt and rest_tolerance must be positive")
+        if self.rest_tolerance >= self.lift:
+            raise ConfigError("pouring: rest_tolerance must be below lift")
+        scenes = config.get("scenes", {})
+        if body not in scenes:
+            raise ConfigError(f"pouring: no scene for embodiment {body!r} (scenes: {sorted(scenes)})")
+        where = f"scenes.{body}"
+        self.areas = tuple(
+            Area.from_dict(a, f"{where}.areas[{i}]") for i, a in enumerate(scenes[body].get("areas", []))
+        )
+        if len(self.areas) != 2:
+            raise ConfigError(f"{where}.areas: needs 2 areas (right hand's, left hand's), got {len(self.areas)}")
+        self.fixtures = tuple(
+            fixture_from_dict(raw, f"{where}.fixtures[{i}]") for i, raw in enumerate(scenes[body].get("fixtures", []))
+        )
+
+    @property
+    def items(self) -> tuple[Item, ...]:
+        return (*self.cups, *self.balls)
+
+    def objects(self) -> tuple[ObjectSpec, ...]:
+        parked = tuple(item.spec(tuple(park_pose(i, item)[:3])) for i, item in enumerate(self.items))  # type: ignore[arg-type]
+        return (*self.fixtures, *parked)
+
+    def sample_episode(self, seed: int) -> EpisodePlan:
+        """Two cups (one per hand's area) and a ball in the source cup; targets ``right`` / ``left`` (the
+        hands' cups), ``source``, ``receiver`` and ``ball``."""
+        rng = np.random.default_rng(seed)
+        cups = [self.cups[i] for i in rng.choice(len(self.cups), size=2, replace=False)]
+        ball = self.balls[int(rng.integers(len(self.balls)))]
+        xy = sample_positions(rng, [cup.radius for cup in cups], list(self.areas))
+        poses = {item.name: park_pose(i, item) for i, item in enumerate(self.items)}
+        for cup, (x, y), area in zip(cups, xy, self.areas, strict=True):
+            poses[cup.name] = np.array([x, y, area.z + cup.half_height, 0.0, 0.0, 0.0])
+        source, receiver = (cups[0], cups[1]) if rng.random() < 0.5 else (cups[1], cups[0])
+        mouth = poses[source.name][2] + source.half_height
+        poses[ball.name] = np.array([*poses[source.name][:2], mouth + ball.radius, 0.0, 0.0, 0.0])
+        targets = {"right": cups[0], "left": cups[1], "source": source, "receiver": receiver, "ball": ball}
+        return EpisodePlan(seed=seed, object_poses=poses, targets=targets)
+
+    def ball_in(self, env: Any, cup: Item, ball: Item) -> bool:
+        """Whether ``ball`` lies in ``cup`` (within its radius of the axis, bottom to a diameter over the mouth)."""
+        local = body_rotation(env, cup.name).T @ (body_position(env, ball.name) - body_position(env, cup.name))
+        height = cup.half_height + 2.0 * ball.radius + MOUTH_MARGIN_M
+        return bool(np.hypot(local[0], local[1]) <= cup.radius and -cup.half_height <= local[2] <= height)
+
+    def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
+        targets = plan.targets
+        held, placed, why = True, True, {}
+        for hand in HANDS:
+            cup = targets[hand]
+            position = body_position(env, cup.name)
+            rest_z = plan.object_poses[cup.name][2]
+            gap = float(np.linalg.norm(position - grasp_point(env, hand)))
+            tilt = float(np.arccos(np.clip(body_rotation(env, cup.name)[2, 2], -1.0, 1.0)))
+            if not (position[2] - rest_z >= self.lift and gap <= self.grasp_distance):
+                held = False
+                why["pick_up"] = (
+                    f"{cup.name} lifted {(position[2] - rest_z) * 100:.1f} cm, {gap * 100:.1f} cm from hand"
+                )
+            if not (abs(position[2] - rest_z) <= self.rest_tolerance and tilt <= self.upright_tilt):
+                placed = False
+                why["place"] = (
+                    f"{cup.name} {(position[2] - rest_z) * 100:+.1f} cm from rest, tilted {np.degrees(tilt):.0f} deg"
+                )
+            elif gap <= self.grasp_distance:
+                placed = False
+                why["place"] = f"{cup.name} still in the {hand} hand ({gap * 100:.1f} cm)"
+        ball, source, receiver = targets["ball"], targets["source"], targets["receiver"]
+        poured = self.ball_in(env, receiver, ball) and not self.ball_in(env, source, ball)
+        where = np.round(body_position(env, ball.name), 3).tolist()
+        why["pour"] = f"{ball.name} at {where}, not in {receiver.name}"
+        if placed and not poured:
+            placed, why["place"] = False, f"{ball.name} left {receiver.name}"
+        return {"pick_up": held, "pour": poured, "place": placed}, why
