@@ -88,7 +88,8 @@ def test_h2l_deploy_on_the_simulation(checkpoint: Path, caplog: pytest.LogCaptur
     assert "9 ticks, 5 chunks (0 stale, 0 rejected), 0 held ticks" in caplog.text
 
 
-def test_h2l_deploy_over_the_bridge_moves_the_fake_robot(checkpoint: Path) -> None:
+@pytest.mark.parametrize("inference", ["thread", "process"])
+def test_h2l_deploy_over_the_bridge_moves_the_fake_robot(checkpoint: Path, inference: str) -> None:
     with FakeRobot(default_registry()[NAME], ListenerConfig(port=0), rate_hz=60.0) as robot:
         start = robot.state
         code = deploy(
@@ -101,9 +102,11 @@ def test_h2l_deploy_over_the_bridge_moves_the_fake_robot(checkpoint: Path) -> No
             "--command-address",
             robot.command_address,
             "--seconds",
-            "0.5",
+            "1.0",
             "--fps",
             "30",
+            "--inference",
+            inference,
         )
         assert code == 0
         assert robot.stats.accepted > 0 and robot.stats.dropped == 0

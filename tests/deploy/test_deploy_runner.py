@@ -264,6 +264,13 @@ def test_run_paces_ticks_on_the_clock() -> None:
     assert stats.p99_period_deviation(10.0) == pytest.approx(0.25, abs=0.01)
 
 
+def test_warmup_runs_one_discarded_inference_at_reset() -> None:
+    policy = FakePolicy(horizon=4)
+    runner = make_runner(policy, replan_every=4, background=False, warmup=True)
+    assert policy.calls == 1 and runner.stats.requests == 0
+    assert runner.tick()[18] == pytest.approx(chunk_value(1, 0))
+
+
 def test_runner_config_is_validated() -> None:
     with pytest.raises(ConfigError, match="replan_every"):
         RunnerConfig(replan_every=0)

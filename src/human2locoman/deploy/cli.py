@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import logging
 from typing import Any
 
@@ -36,38 +38,52 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--realtime", action="store_true", help="sim: pace at --fps with background inference")
     parser.add_argument("--seed", type=int, default=0, help="sim: reset seed (default: 0)")
     parser.add_argument("--device", default="cpu", help="torch device for the policy (default: cpu)")
+    parser.add_argument(
+        "--inference",
+        choices=("thread", "process"),
+        default="thread",
+        help="background inference on a thread or in its own process (no lock shared with the control loop)",
+    )
     parser.set_defaults(func=run_deploy)
 
 
 def run_deploy(args: argparse.Namespace) -> int:
-    from human2locoman.deploy.runner import PolicyRunner, RunnerConfig
-    from human2locoman.policy.base import Policy
-    from human2locoman.policy.inference import InferencePolicy
-    from human2locoman.training.checkpoint import embodiments_of, image_sizes_of, load_policy, statistics_of
+    from human2locoman.deploy.loading import load_inference, robot_embodiment
+    from human2locoman.deploy.runner import ChunkPolicy, PolicyRunner, RunnerConfig
+    from human2locoman.training.checkpoint import read_meta
 
     if not args.seconds > 0:
         raise ConfigError(f"--seconds must be positive, got {args.seconds}")
-    policy, meta = load_policy(args.checkpoint, device=args.device)
-    assert isinstance(policy, Policy), "the policy registry builds Policy modules"
-    embodiment = _choose_embodiment(embodiments_of(meta), args.embodiment, args.checkpoint)
-    inference = InferencePolicy(policy, statistics_of(meta), embodiment.name, image_sizes_of(meta), args.device)
+    embodiment = robot_embodiment(args.checkpoint, args.embodiment)
+    background = args.robot == "bridge" or args.realtime
     config = RunnerConfig(
         fps=args.fps,
-        replan_every=args.replan if args.replan is not None else int(meta.chunk_size),
+        replan_every=args.replan if args.replan is not None else int(read_meta(args.checkpoint).chunk_size),
         ensemble_decay=args.ensemble,
-        background=args.robot == "bridge" or args.realtime,
+        background=background,
+        warmup=background,
     )
-    robot = _make_robot(args, embodiment)
-    runner = PolicyRunner(inference, robot, embodiment, config)
     steps = max(1, round(args.seconds * args.fps))
-    try:
+    with contextlib.ExitStack() as cleanup:
+        policy: ChunkPolicy
+        if args.inference == "process" and background:
+            from human2locoman.deploy.policy_process import ProcessPolicy
+
+            process = ProcessPolicy(functools.partial(load_inference, args.checkpoint, embodiment.name, args.device))
+            cleanup.callback(process.close)
+            policy = process
+        else:
+            policy = load_inference(args.checkpoint, embodiment.name, args.device)
+        robot = _make_robot(args, embodiment)
+        cleanup.callback(robot.close)
+        runner = PolicyRunner(policy, robot, embodiment, config)
+        cleanup.callback(runner.close)
         runner.reset(args.seed)
         LOG.info("deploy: %s on %s, %d steps at %g Hz, re-plan every %d", embodiment.name, args.robot, steps,
                  args.fps, config.replan_every)  # fmt: skip
-        stats = runner.run(steps, realtime=config.background)
-    finally:
-        runner.close()
-        robot.close()
+        stats = runner.run(steps, realtime=background)
+        if args.robot == "bridge":
+            LOG.info("deploy: bridge observations %s, %d blind ticks", robot.filter.stats, robot.blind_ticks)
     LOG.info(
         "deploy: %d ticks, %d chunks (%d stale, %d rejected), %d held ticks, p99 period deviation %.2f ms",
         stats.ticks,
@@ -78,17 +94,6 @@ def run_deploy(args: argparse.Namespace) -> int:
         1e3 * stats.p99_period_deviation(args.fps),
     )
     return 0
-
-
-def _choose_embodiment(embodiments: dict[str, Any], name: str | None, checkpoint: str) -> Any:
-    robots = sorted(n for n, e in embodiments.items() if e.body == "locoman")
-    if name is not None:
-        if name not in robots:
-            raise ConfigError(f"--embodiment {name}: {checkpoint} has robot embodiments {robots}")
-        return embodiments[name]
-    if len(robots) != 1:
-        raise ConfigError(f"{checkpoint} has robot embodiments {robots}: choose one with --embodiment")
-    return embodiments[robots[0]]
 
 
 def _make_robot(args: argparse.Namespace, embodiment: Any) -> Any:

@@ -52,12 +52,14 @@ class ChunkPolicy(Protocol):
 class RunnerConfig:
     """``fps``: control rate; ``replan_every``: k, steps between chunk requests (the paper executes
     whole 60-step chunks: k = h); ``ensemble_decay``: m of the ensemble weights ``exp(-m i)`` (None: off);
-    ``background``: inference on a thread (else inside the tick, deterministic)."""
+    ``background``: inference on a thread (else inside the tick, deterministic); ``warmup``: one discarded
+    inference in :meth:`PolicyRunner.reset`, so that the first chunk arrives at the usual latency."""
 
     fps: float = 60.0
     replan_every: int = 60
     ensemble_decay: float | None = None
     background: bool = True
+    warmup: bool = False
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.fps) and self.fps > 0):
@@ -202,6 +204,8 @@ class PolicyRunner:
             self._worker.wait_idle()
             self._worker.take()
         self._observation = self.robot.reset(seed)
+        if self.config.warmup:
+            self.policy.predict_chunk(self._observation)
         self._target = np.asarray(self.robot.default_command(), dtype=np.float64).copy()
         self._queue = ChunkQueue(self.config.ensemble_decay)
         self.stats = RunnerStats()
