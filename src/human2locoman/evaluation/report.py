@@ -1,0 +1,136 @@
+"""What an evaluation writes: ``eval.json`` (everything), ``summary.md`` (tables), ``substeps.png`` (per-substep
+success per checkpoint, in- and out-of-distribution) and the rollout videos (captioned with the substeps
+done so far)."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from human2locoman.evaluation.evaluate import EvalResult
+from human2locoman.evaluation.rollout import RolloutRecord
+
+JSON_FILE = "eval.json"
+MARKDOWN_FILE = "summary.md"
+PLOT_FILE = "substeps.png"
+SPLIT_TITLES = {"id": "in-distribution", "ood": "out-of-distribution"}
+CAPTION_HEIGHT = 16
+
+
+def write_report(result: EvalResult, out: Path) -> dict[str, Path]:
+    """Write the JSON result, the markdown summary and the plot into ``out``; returns their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"json": out / JSON_FILE, "markdown": out / MARKDOWN_FILE, "plot": out / PLOT_FILE}
+    paths["json"].write_text(json.dumps(result.to_dict(), indent=1) + "\n")
+    plot_substeps(result, paths["plot"])
+    paths["markdown"].write_text(markdown_summary(result, plot=paths["plot"].name))
+    return paths
+
+
+def _rate(value: float, count: int, total: int) -> str:
+    return f"{100.0 * value:.1f}% ({count}/{total})" if total else "-"
+
+
+def markdown_summary(result: EvalResult, plot: str | None = None) -> str:
+    """The summary: SR and TS per checkpoint and split (the paper's Table II layout), validation loss,
+    per-substep success, seeds and videos."""
+    lines = [
+        f"# Evaluation: {result.task}, {result.mode}",
+        "",
+        f"Base seed {result.seed}; at most {result.settings['max_steps']} steps at {result.settings['fps']:g} Hz "
+        f"per rollout; {result.seconds:.0f} s wall ({result.rollouts_per_minute:.1f} rollouts/min).",
+        "Success rate SR (successes/rollouts); task score TS summed over rollouts (one point per substep, one for "
+        "the task) out of its maximum.",
+        "",
+        "| checkpoint | model | step | ID SR | ID TS | OOD SR | OOD TS | val loss |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for c in result.checkpoints:
+        cells = [c.label, c.model, str(c.step)]
+        for split in ("id", "ood"):
+            m = c.metrics[split]
+            cells += [
+                _rate(m.success_rate, m.successes, m.rollouts),
+                f"{m.task_score}/{m.max_task_score}" if m.rollouts else "-",
+            ]
+        cells.append("-" if c.val_loss is None else f"{c.val_loss:.4f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "## Per-substep success", ""]
+    header = [f"{SPLIT_TITLES[split]} {name}" for split in ("id", "ood") for name in result.substeps]
+    lines += ["| checkpoint | " + " | ".join(header) + " |", "|---" * (len(header) + 1) + "|"]
+    for c in result.checkpoints:
+        cells = [
+            _rate(
+                c.metrics[split].substep_success[name], c.metrics[split].substep_counts[name], c.metrics[split].rollouts
+            )
+            for split in ("id", "ood")
+            for name in result.substeps
+        ]
+        lines.append(f"| {c.label} | " + " | ".join(cells) + " |")
+    if plot:
+        lines += ["", f"![per-substep success]({plot})"]
+    lines += ["", "## Rollouts", ""]
+    for c in result.checkpoints:
+        for split in ("id", "ood"):
+            seeds = ", ".join(str(s) for s in c.metrics[split].seeds) or "none"
+            lines.append(f"- {c.label}, {SPLIT_TITLES[split]} seeds: {seeds}")
+        lines += [f"- {c.label} video: [{r.video}](videos/{r.video})" for r in c.records if r.video]
+    return "\n".join(lines) + "\n"
+
+
+def plot_substeps(result: EvalResult, path: Path) -> Path:
+    """Grouped bars: per split, the success of each substep and of the whole task, one bar per checkpoint."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [*result.substeps, "task"]
+    splits = [s for s in ("id", "ood") if any(c.metrics[s].rollouts for c in result.checkpoints)]
+    figure, axes = plt.subplots(1, len(splits), figsize=(4.5 * len(splits), 3.4), squeeze=False, sharey=True)
+    width = 0.8 / len(result.checkpoints)
+    x = np.arange(len(names))
+    for ax, split in zip(axes[0], splits, strict=True):
+        for k, c in enumerate(result.checkpoints):
+            m = c.metrics[split]
+            values = [*m.substep_success.values(), m.success_rate]
+            ax.bar(x + (k - (len(result.checkpoints) - 1) / 2) * width, values, width, label=c.label)
+        ax.set_xticks(x, names)
+        ax.set_ylim(0.0, 1.0)
+        ax.set_title(f"{SPLIT_TITLES[split]} ({result.checkpoints[0].metrics[split].rollouts} rollouts)")
+        ax.grid(axis="y", alpha=0.3)
+    axes[0][0].set_ylabel("success")
+    axes[0][-1].legend(fontsize="small")
+    figure.suptitle(f"{result.task}, {result.mode}: per-substep success")
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+    return path
+
+
+def write_rollout_video(path: Path, frames: Sequence[np.ndarray], record: RolloutRecord, fps: float) -> Path:
+    """An mp4 of ``frames`` (``(H, W, 3)`` uint8, one per step) under a caption: checkpoint, split, seed and
+    the substeps done by each frame."""
+    from human2locoman.sim.video import write_mp4
+
+    flags = record.flags()
+    title = f"{record.label} {record.split} #{record.index} seed {record.seed}"
+    captioned = (
+        _captioned(frame, title, record.substeps, flags[min(t, len(flags) - 1)]) for t, frame in enumerate(frames)
+    )
+    return write_mp4(path, captioned, fps)
+
+
+def _captioned(frame: np.ndarray, title: str, substeps: Sequence[str], done: Any) -> np.ndarray:
+    import cv2
+
+    band = np.full((CAPTION_HEIGHT, frame.shape[1], 3), 24, dtype=np.uint8)
+    marks = " ".join(f"{name}:{'yes' if d else 'no'}" for name, d in zip(substeps, done, strict=True))
+    cv2.putText(band, f"{title}  {marks}", (3, CAPTION_HEIGHT - 4), cv2.FONT_HERSHEY_SIMPLEX, 0.33, (235, 235, 235), 1,
+                cv2.LINE_AA)  # fmt: skip
+    return np.concatenate([band, np.asarray(frame, dtype=np.uint8)], axis=0)
