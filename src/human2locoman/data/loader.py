@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import multiprocessing
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
+from multiprocessing.context import BaseContext
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +28,7 @@ from human2locoman.data.statistics import Statistics
 from human2locoman.embodiments import Registry, default_registry
 from human2locoman.errors import ConfigError, DataError
 
-__all__ = ["DataConfig", "Loaders", "build_loaders", "load_records", "split_episodes"]
+__all__ = ["DataConfig", "Loaders", "build_loaders", "load_records", "split_episodes", "worker_context"]
 
 log = logging.getLogger(__name__)
 
@@ -85,6 +87,18 @@ def build_loaders(
     return Loaders(train_loader, val_loader, statistics, train_dataset.embodiments, train_dataset, val_dataset)
 
 
+def worker_context() -> BaseContext:
+    """Where DataLoader workers start: a forkserver, a clean process that forks them.
+
+    Forking the training process itself copies whatever locks its other threads hold at that moment
+    (loggers, image libraries, event writers) and can hang a worker; the forkserver has no such state,
+    and with this module preloaded there a worker starts without importing torch again.
+    """
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload([__name__])
+    return context
+
+
 def _data_loader(dataset: EpisodeDataset, batch_sampler: Sampler, num_workers: int, seed: int) -> DataLoader:
     """Workers seeded by ``seed`` and persistent (the samplers carry the epoch, so they need no refresh)."""
     return DataLoader(
@@ -95,7 +109,7 @@ def _data_loader(dataset: EpisodeDataset, batch_sampler: Sampler, num_workers: i
         worker_init_fn=seed_worker,
         generator=torch.Generator().manual_seed(seed),
         persistent_workers=num_workers > 0,
-        multiprocessing_context="forkserver" if num_workers > 0 else None,
+        multiprocessing_context=worker_context() if num_workers > 0 else None,
     )
 
 
