@@ -101,7 +101,7 @@ class Pouring(Task):
         return (*self.cups, *self.balls)
 
     def objects(self) -> tuple[ObjectSpec, ...]:
-        parked = tuple(item.spec(tuple(park_pose(i, item)[:3])) for i, item in enumerate(self.items))  # type: ignore[arg-type]
+        parked = tuple(item.spec(tuple(park_pose(i, item)[:3])) for i, item in enumerate(self.items))
         return (*self.fixtures, *parked)
 
     def sample_episode(self, seed: int) -> EpisodePlan:

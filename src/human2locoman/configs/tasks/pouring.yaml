@@ -35,5 +35,5 @@ scenes:
     areas: [{center: [0.47, -0.2], half: [0.07, 0.08], z: 0.75}, {center: [0.47, 0.2], half: [0.07, 0.08], z: 0.75}]
   locoman:  # a low table in front of the two loco-manipulators
     fixtures:
-      - {name: table, shape: box, size: [0.12, 0.32, 0.09], pos: [0.7, 0.0, 0.09], rgba: [0.55, 0.4, 0.3, 1]}
-    areas: [{center: [0.66, -0.17], half: [0.05, 0.06], z: 0.18}, {center: [0.66, 0.17], half: [0.05, 0.06], z: 0.18}]
+      - {name: table, shape: box, size: [0.12, 0.32, 0.09], pos: [0.74, 0.0, 0.09], rgba: [0.55, 0.4, 0.3, 1]}
+    areas: [{center: [0.71, -0.17], half: [0.045, 0.06], z: 0.18}, {center: [0.71, 0.17], half: [0.045, 0.06], z: 0.18}]

@@ -1,0 +1,129 @@
+"""Pouring: placements for many seeds, the ball-in-cup test and the success detector on teleported states."""
+
+from __future__ import annotations
+
+import os
+
+import mujoco
+import numpy as np
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from human2locoman import geometry
+from human2locoman.errors import ConfigError
+from human2locoman.sim.env import EnvConfig, H2LEnv
+from human2locoman.sim.scene import object_body_name
+from human2locoman.tasks.base import grasp_point
+from human2locoman.tasks.pouring import Pouring
+from human2locoman.tasks.registry import load_config, make_task
+
+
+def teleport(env: H2LEnv, name: str, position: np.ndarray, rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+    """Put free object ``name`` at world ``position (3,)``, ``rpy``, at rest."""
+    joint = env.model.joint(f"{object_body_name(name)}/free")
+    address, dof = env.model.jnt_qposadr[joint.id], env.model.jnt_dofadr[joint.id]
+    env.data.qpos[address : address + 3] = position
+    env.data.qpos[address + 3 : address + 7] = geometry.rpy_to_quat(rpy)
+    env.data.qvel[dof : dof + 6] = 0.0
+    mujoco.mj_forward(env.model, env.data)
+
+
+def mouth(plan, cup) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """``(3,)`` where the ball rests on ``cup`` standing at its episode pose."""
+    pose = plan.object_poses[cup.name]
+    return np.array([pose[0], pose[1], pose[2] + cup.half_height + plan.targets["ball"].radius])
+
+
+@pytest.mark.parametrize("body", ["human", "locoman"])
+def test_every_seed_places_two_cups_apart_with_the_ball_in_the_source(body: str) -> None:
+    task = make_task("pouring", body, "bimanual")
+    assert isinstance(task, Pouring)
+    for seed in range(200):
+        plan = task.sample_episode(seed)
+        right, left, source, receiver = (plan.targets[k] for k in ("right", "left", "source", "receiver"))
+        assert {source.name, receiver.name} == {right.name, left.name} and right.name != left.name
+        for cup, area in ((right, task.areas[0]), (left, task.areas[1])):
+            pose = plan.object_poses[cup.name]
+            assert area.contains(pose[:2], margin=cup.radius - 1e-9) and pose[2] == pytest.approx(
+                area.z + cup.half_height
+            )
+        gap = np.linalg.norm(plan.object_poses[right.name][:2] - plan.object_poses[left.name][:2])
+        assert gap >= right.radius + left.radius
+        assert np.allclose(plan.object_poses[plan.targets["ball"].name][:3], mouth(plan, source))
+        again = task.sample_episode(seed)
+        assert all(np.array_equal(again.object_poses[k], v) for k, v in plan.object_poses.items())
+
+
+def test_object_sets_and_config_errors() -> None:
+    robot, human, ood = (make_task("pouring", "human", "bimanual", object_set=s) for s in ("robot", "human", "ood"))
+    names = [{i.name for i in t.items} for t in (robot, human, ood)]  # type: ignore[attr-defined]
+    assert names[0] < names[1] and not names[2] & names[1]
+    with pytest.raises(ConfigError, match="bimanual"):
+        make_task("pouring", "human", "unimanual-right")
+    config = load_config("pouring")
+    with pytest.raises(ConfigError, match="at least 2"):
+        Pouring(
+            {**config, "sets": {"robot": {"cups": ["red_cup"], "balls": ["orange_ball"]}}}, "human", "bimanual", "robot"
+        )
+    with pytest.raises(ConfigError, match="must be a cylinder"):
+        Pouring(
+            {**config, "cups": [{"name": "red_cup", "shape": "box", "size": [0.1, 0.1, 0.1]}]},
+            "human",
+            "bimanual",
+            "robot",
+        )
+
+
+@pytest.mark.parametrize("body", ["human", "locoman"])
+def test_detector_scores_a_teleported_pour_and_not_a_spill(body: str) -> None:
+    task = make_task("pouring", body, "bimanual")
+    assert isinstance(task, Pouring)
+    env = H2LEnv(EnvConfig.quick(body, "bimanual", objects=task.objects()), render_mode=None)
+    plan = task.sample_episode(11)
+    ball, source, receiver = (plan.targets[k] for k in ("ball", "source", "receiver"))
+    env.reset(seed=0, options={"object_poses": plan.object_poses})
+    idle = env.default_command()
+    monitor = task.monitor()
+    for _ in range(15):
+        env.step(idle)
+        monitor.update(*task.conditions(env, plan))
+    assert monitor.result().score == 0 and task.ball_in(env, source, ball) and not task.ball_in(env, receiver, ball)
+
+    def held() -> None:
+        for hand in ("right", "left"):
+            teleport(env, plan.targets[hand].name, grasp_point(env, hand))
+
+    held()
+    teleport(env, ball.name, mouth(plan, source) + np.array([0.0, 0.0, 0.3]))
+    spilled = task.monitor()
+    spilled.update(*task.conditions(env, plan))
+    assert spilled.result().score == 1 and "pour" in spilled.result().explanation
+
+    monitor = task.monitor()
+    held()
+    monitor.update(*task.conditions(env, plan))
+    for cup in (source, receiver):
+        teleport(env, cup.name, plan.object_poses[cup.name][:3])
+    teleport(env, ball.name, mouth(plan, receiver))
+    for _ in range(20):
+        env.step(idle)
+        monitor.update(*task.conditions(env, plan))
+    result = monitor.result()
+    assert result.success and result.score == 4 and result.flags.shape == (21, 3)
+
+    tipped = task.monitor()
+    held()
+    tipped.update(*task.conditions(env, plan))
+    teleport(env, receiver.name, plan.object_poses[receiver.name][:3])
+    teleport(env, ball.name, mouth(plan, receiver))
+    tipped.update(*task.conditions(env, plan))
+    teleport(
+        env,
+        source.name,
+        plan.object_poses[source.name][:3] + np.array([0.0, 0.0, source.radius - source.half_height]),
+        (1.57, 0.0, 0.0),
+    )
+    tipped.update(*task.conditions(env, plan))
+    assert tipped.result().done.tolist() == [True, True, False] and tipped.result().score == 2
+    env.close()
