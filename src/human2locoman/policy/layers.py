@@ -18,7 +18,6 @@ from human2locoman.errors import ConfigError, DataError
 
 BackboneNorm = Literal["group", "batch", "frozen_batch"]
 RESNET18_CHANNELS = 512
-RESNET18_STRIDE = 32
 
 
 class MLP(nn.Sequential):
@@ -37,7 +36,6 @@ class CrossAttention(nn.Module):
     """Pre-norm multi-head cross-attention with a residual: ``(B, Q, C)`` attends to ``(B, N, C_ctx)``.
 
     The inner width ``heads * head_dim`` is free (it need not equal ``C``), as the paper's tables ask.
-    ``key_padding_mask`` ``(B, N)`` bool: True = ignore that context token.
     """
 
     def __init__(self, dim: int, context_dim: int, heads: int, head_dim: int, dropout: float) -> None:
@@ -50,16 +48,13 @@ class CrossAttention(nn.Module):
         self.to_key_value = nn.Linear(context_dim, 2 * inner)
         self.to_out = nn.Linear(inner, dim)
 
-    def forward(self, queries: Tensor, context: Tensor, key_padding_mask: Tensor | None = None) -> Tensor:
+    def forward(self, queries: Tensor, context: Tensor) -> Tensor:
         batch, n_query, _ = queries.shape
         n_context = context.shape[1]
         q = self.to_query(self.norm_query(queries)).view(batch, n_query, self.heads, self.head_dim).transpose(1, 2)
         kv = self.to_key_value(self.norm_context(context)).view(batch, n_context, 2, self.heads, self.head_dim)
         k, v = kv.permute(2, 0, 3, 1, 4).unbind(0)
-        attend = None if key_padding_mask is None else ~key_padding_mask[:, None, None, :]
-        out = F.scaled_dot_product_attention(
-            q, k, v, attn_mask=attend, dropout_p=self.dropout if self.training else 0.0
-        )
+        out = F.scaled_dot_product_attention(q, k, v, dropout_p=self.dropout if self.training else 0.0)
         return queries + self.to_out(out.transpose(1, 2).reshape(batch, n_query, -1))
 
 
@@ -71,9 +66,9 @@ class TokenPool(nn.Module):
         self.queries = nn.Parameter(torch.randn(num_tokens, dim) * 0.02)
         self.attention = CrossAttention(dim, context_dim, heads, head_dim, dropout)
 
-    def forward(self, context: Tensor, key_padding_mask: Tensor | None = None) -> Tensor:
+    def forward(self, context: Tensor) -> Tensor:
         queries = self.queries.unsqueeze(0).expand(context.shape[0], -1, -1)
-        return self.attention(queries, context, key_padding_mask)
+        return self.attention(queries, context)
 
 
 def sine_position_2d(height: int, width: int, dim: int, device: torch.device | None = None) -> Tensor:
@@ -111,8 +106,6 @@ def resnet18_features(norm: BackboneNorm = "group", pretrained: str | None = Non
     if pretrained is not None:
         state = _load_state_dict(Path(pretrained))
         state = {k: v for k, v in state.items() if not k.startswith("fc.")}
-        if norm == "frozen_batch":
-            state = {k: v for k, v in state.items() if not k.endswith("num_batches_tracked")}
         try:
             missing, unexpected = net.load_state_dict(state, strict=False)
         except RuntimeError as exc:
@@ -206,8 +199,8 @@ class ChunkHead(nn.Module):
         self.norm = nn.LayerNorm(dim)
         self.out = nn.Linear(dim, out_dim)
 
-    def forward(self, tokens: Tensor, key_padding_mask: Tensor | None = None) -> Tensor:
-        return self.out(self.norm(self.cross_attn(tokens, key_padding_mask)))
+    def forward(self, tokens: Tensor) -> Tensor:
+        return self.out(self.norm(self.cross_attn(tokens)))
 
 
 class ImageTokenizer(nn.Module):
