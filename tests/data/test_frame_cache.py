@@ -164,3 +164,20 @@ def test_unwritable_cache_dir_falls_back_to_decoding(tmp_path: Path, caplog: pyt
     options.cache = "off"
     decoded = build_loaders([directory], options, 2, 0, 0, progress=False)
     assert torch.equal(loaders.train_dataset[3]["obs.main"], decoded.train_dataset[3]["obs.main"])
+
+
+def test_runs_on_different_embodiments_of_a_directory_share_its_cache(tmp_path: Path) -> None:
+    directory = tmp_path / "mixed"
+    for n, embodiment in enumerate(("human_bimanual", ROBOT, ROBOT)):
+        write_episode(directory / f"episode_{n}.hdf5", make_episode(embodiment, 12, image_size=(16, 32), seed=n))
+    options = DataConfig(chunk_size=4, image_sizes={"main": SIZE, "wrist": (8, 8)}, val_fraction=0.0)
+    human = build_loaders([directory], options, 2, 0, 0, embodiments=["human_bimanual"], progress=False)
+    manifest = directory / ".h2l_cache" / "main_8x16.json"
+    stamp = manifest.stat().st_mtime_ns
+    assert len(json.loads(manifest.read_text())["episodes"]) == 3
+    assert not (directory / ".h2l_cache" / "wrist_8x8.json").exists()
+    robot = build_loaders([directory], options, 2, 0, 0, embodiments=[ROBOT], progress=False)
+    assert manifest.stat().st_mtime_ns == stamp
+    assert [r.embodiment for r in human.train_dataset.records] == ["human_bimanual"]
+    assert [r.path.name for r in robot.train_dataset.records] == ["episode_1.hdf5", "episode_2.hdf5"]
+    assert robot.train_dataset[15]["obs.wrist"].shape == (3, 8, 8)

@@ -71,9 +71,11 @@ def build_loaders(
     dirs = [Path(d) for d in dirs]
     if data.dataset_weights is not None and len(data.dataset_weights) != len(dirs):
         raise ConfigError(f"data.dataset_weights has {len(data.dataset_weights)} entries for {len(dirs)} directories")
-    records = load_records(dirs, registry, skip_bad=data.skip_bad, embodiments=embodiments)
-    frames, records = _frame_sources(dirs, records, data, registry, progress)
-    _check_embodiments(records, dirs, embodiments)
+    records = load_records(dirs, registry, skip_bad=data.skip_bad)
+    wanted = None if embodiments is None else [registry[name].name for name in embodiments]
+    views = sorted({view for r in records if wanted is None or r.embodiment in wanted for view in r.views})
+    frames, bad = _frame_sources(dirs, records, views, data, registry, progress)
+    records = _select([r for r in records if r.path not in bad], dirs, wanted)
     train, val = split_episodes(records, dirs, data.val_fraction, data.split_seed)
     if statistics is None:
         statistics = Statistics.fit(((r.embodiment, r.vectors, r.masks) for r in train), std_floor=data.std_floor)
@@ -113,13 +115,10 @@ def _data_loader(dataset: EpisodeDataset, batch_sampler: Sampler, num_workers: i
     )
 
 
-def load_records(
-    dirs: Sequence[Path], registry: Registry, *, skip_bad: bool = False, embodiments: Sequence[str] | None = None
-) -> list[EpisodeRecord]:
-    """Every episode of ``dirs`` (of ``embodiments`` when given), vectors read; bad files raise or are skipped."""
+def load_records(dirs: Sequence[Path], registry: Registry, *, skip_bad: bool = False) -> list[EpisodeRecord]:
+    """Every episode of ``dirs``, vectors read; bad files raise ``DataError`` or, with ``skip_bad``, are skipped."""
     if not dirs:
         raise ConfigError("no dataset directories given")
-    wanted = None if embodiments is None else {registry[name].name for name in embodiments}
     records = []
     for index, directory in enumerate(dirs):
         if not directory.is_dir():
@@ -135,8 +134,7 @@ def load_records(
                     raise
                 log.warning("skipping bad episode: %s", exc)
                 continue
-            if wanted is None or record.embodiment in wanted:
-                records.append(record)
+            records.append(record)
     return records
 
 
@@ -166,14 +164,19 @@ def split_episodes(
     return train, val
 
 
-def _check_embodiments(records: Sequence[EpisodeRecord], dirs: Sequence[Path], wanted: Sequence[str] | None) -> None:
+def _select(
+    records: Sequence[EpisodeRecord], dirs: Sequence[Path], wanted: Sequence[str] | None
+) -> list[EpisodeRecord]:
+    """The records of the ``wanted`` embodiments (all when None); each wanted one must have episodes."""
     where = ", ".join(str(d) for d in dirs)
     present = {r.embodiment for r in records}
     for name in wanted or ():
         if name not in present:
             raise ConfigError(f"no episodes of embodiment '{name}' in {where}")
-    if not records:
+    selected = [r for r in records if wanted is None or r.embodiment in wanted]
+    if not selected:
         raise DataError(where, "no usable episodes")
+    return selected
 
 
 def _cache_dir(directory: Path, data: DataConfig) -> Path:
@@ -184,14 +187,20 @@ def _cache_dir(directory: Path, data: DataConfig) -> Path:
 
 
 def _frame_sources(
-    dirs: Sequence[Path], records: list[EpisodeRecord], data: DataConfig, registry: Registry, progress: bool
-) -> tuple[dict[str, FrameSource], list[EpisodeRecord]]:
-    """A frame source per view (cached unless ``data.cache`` is off); returns it and the records that remain.
+    dirs: Sequence[Path],
+    records: Sequence[EpisodeRecord],
+    views: Sequence[str],
+    data: DataConfig,
+    registry: Registry,
+    progress: bool,
+) -> tuple[dict[str, FrameSource], set[Path]]:
+    """A frame source per view (cached unless ``data.cache`` is off) and the episodes found bad.
 
-    With ``skip_bad``, episodes whose frames cannot be decoded are dropped. A cache directory that cannot
-    be written falls back to decoding per sample, with a warning.
+    A cache holds every episode of its directory that has the view, whichever embodiments this run
+    uses, so runs on different subsets share it. With ``skip_bad``, episodes whose frames cannot be
+    decoded are returned as bad; a cache directory that cannot be written falls back to decoding per
+    sample, with a warning.
     """
-    views = sorted({view for r in records for view in r.views})
     sources: dict[str, FrameSource] = {}
     bad: set[Path] = set()
     for view in views:
@@ -227,4 +236,4 @@ def _frame_sources(
                 log.warning("skipping bad episode: %s", reason)
                 bad.add(path)
         sources[view] = CachedFrames(caches)
-    return sources, [r for r in records if r.path not in bad]
+    return sources, bad
