@@ -7,7 +7,7 @@ streams once, in the learning representation (``data/representation.py``), toget
 * ``obs.<view>`` ``(3, H, W)`` ImageNet-normalised, only for the views the episode has;
 * ``obs.<m>`` ``(D,)`` and ``action.<m>`` ``(h, D)`` normalised, masked dims zeroed; the chunk is
   ``a[t : t + h]``, padded past the end by repeating the last action, with ``is_pad`` ``(h,)`` True there;
-* ``mask.obs.<m>``, ``mask.action.<m>`` ``(D,)`` bool; ``episode``, ``frame`` int64 scalars.
+* ``mask.obs.<m>``, ``mask.action.<m>`` ``(D,)`` bool; ``episode`` (index into ``records``), ``frame`` int64.
 
 Augmentation randomness derives from ``(seed, epoch, index)`` only, through :class:`SampleKey`, so a
 sample does not depend on its batch, its worker or the number of workers.
