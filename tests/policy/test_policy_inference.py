@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from human2locoman.data.transforms import normalize_image, resize
 from human2locoman.embodiments import default_registry
 from human2locoman.errors import DataError
 from human2locoman.policy.inference import InferencePolicy
+from human2locoman.training import checkpoint
 
 NAME = "locoman_unimanual_right"
 
@@ -116,3 +118,25 @@ def test_embodiment_must_be_the_policys(make_policy: Callable) -> None:
     with pytest.raises(Exception, match="human_bimanual"):
         InferencePolicy(make_policy("mxt", [NAME]), _statistics(), "human_bimanual", IMAGE_SIZES)
     assert torch.get_num_threads() == 1
+
+
+def test_from_checkpoint_matches_the_policy_it_saved(tmp_path: Path, make_policy: Callable) -> None:
+    policy = make_policy("mxt", [NAME])
+    statistics = _statistics()
+    meta = checkpoint.CheckpointMeta(
+        model_name="mxt",
+        model_config=policy.config.to_dict(),
+        train_config={},
+        embodiments=checkpoint.embodiment_specs([default_registry()[NAME]]),
+        statistics=statistics.to_dict(),
+        image_sizes={view: list(size) for view, size in IMAGE_SIZES.items()},
+        chunk_size=CHUNK,
+        step=0,
+        seed=0,
+    )
+    checkpoint.save_checkpoint(tmp_path / "last", policy, meta)
+    loaded = InferencePolicy.from_checkpoint(tmp_path / "last", NAME)
+    direct = InferencePolicy(policy, statistics, NAME, IMAGE_SIZES)
+    observation = _observation(np.random.default_rng(5))
+    for modality, values in direct.predict_chunk(observation).items():
+        np.testing.assert_allclose(loaded.predict_chunk(observation)[modality], values, atol=1e-6)

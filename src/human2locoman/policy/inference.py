@@ -8,7 +8,8 @@ and the inverse for actions: ``Statistics.denormalize`` + ``representation.decod
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -27,7 +28,8 @@ class InferencePolicy:
     """``predict_chunk(observation) -> {modality: (h, raw_dim)}`` for one embodiment of a policy.
 
     Only the embodiment's action modalities are returned; their unused raw dims (for example a
-    unimanual robot's idle arm) are 0. ``bf16`` runs the model under bfloat16 autocast.
+    unimanual robot's idle arm) are 0. ``bf16`` runs the model under bfloat16 autocast. The policy is
+    moved to ``device`` and put in eval mode.
     """
 
     def __init__(
@@ -58,6 +60,17 @@ class InferencePolicy:
             statistics.get(embodiment, f"obs.{layout.name}")
         for modality in policy.used_actions(embodiment):
             statistics.get(embodiment, f"action.{modality}")
+
+    @classmethod
+    def from_checkpoint(
+        cls, directory: str | Path, embodiment: str, device: str | torch.device = "cpu", bf16: bool = False
+    ) -> InferencePolicy:
+        """The policy, statistics and image sizes of a training checkpoint directory (``training.checkpoint``)."""
+        from human2locoman.training import checkpoint
+
+        policy, meta = checkpoint.load_policy(directory, device)
+        statistics = checkpoint.statistics_of(meta)
+        return cls(cast(Policy, policy), statistics, embodiment, checkpoint.image_sizes_of(meta), device, bf16)
 
     def preprocess(self, observation: Observation) -> dict[str, torch.Tensor]:
         """Raw observation -> a batch of one in the dataset's sample format, on the device."""
