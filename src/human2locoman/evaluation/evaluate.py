@@ -213,7 +213,7 @@ def validation_loss(path: Path, data_dir: Path, mode: str) -> float:
     check_checkpoint(path, mode)
     policy, meta = load_policy(path)
     registry = default_registry()
-    records = load_records([data_dir], registry, embodiments=[n for n in meta.embodiments if n in registry])
+    records = [r for r in load_records([data_dir], registry) if r.embodiment in meta.embodiments]
     if not records:
         raise DataError(data_dir, f"--val-data: no episodes of {path}'s embodiments {sorted(meta.embodiments)}")
     sizes = image_sizes_of(meta)

@@ -173,7 +173,9 @@ class RolloutSession:
         plan = task.sample_episode(job.seed)
         robot = _PlacedRobot(env, plan.object_poses)
         replan = self.config.replan_every or chunk_size
-        runner_config = RunnerConfig(self.config.fps, replan, self.config.ensemble_decay, background=False)
+        runner_config = RunnerConfig(
+            fps=self.config.fps, replan_every=replan, ensemble_decay=self.config.ensemble_decay, background=False
+        )
         runner = PolicyRunner(policy, robot, embodiment, runner_config)
         monitor = task.monitor()
         frames = []
@@ -232,14 +234,11 @@ def check_checkpoint(path: Path, mode: str) -> Any:
 
 def load_inference(path: Path, mode: str, device: str = "cpu") -> tuple[Any, Any, int]:
     """``(InferencePolicy, Embodiment, chunk size)`` of the checkpoint's robot embodiment for ``mode``."""
-    from human2locoman.policy.inference import InferencePolicy
-    from human2locoman.training.checkpoint import embodiments_of, image_sizes_of, load_policy, statistics_of
+    from human2locoman.deploy.loading import load_inference as load_deployable
 
-    check_checkpoint(path, mode)
-    policy, meta = load_policy(path, device=device)
-    embodiment = embodiments_of(meta)[robot_embodiment_name(mode)]
-    inference = InferencePolicy(policy, statistics_of(meta), embodiment.name, image_sizes_of(meta), device)  # type: ignore[arg-type]
-    return inference, embodiment, int(meta.chunk_size)
+    meta = check_checkpoint(path, mode)
+    inference = load_deployable(path, robot_embodiment_name(mode), device)
+    return inference, inference.embodiment, int(meta.chunk_size)
 
 
 class _PlacedRobot:

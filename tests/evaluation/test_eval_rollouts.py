@@ -1,0 +1,146 @@
+"""Closed-loop evaluation of a smoke-trained MXT: reproducible per seed, parallel == serial, report files,
+validation loss with the checkpoint's statistics, and one-line CLI errors."""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+from pathlib import Path
+from typing import Any
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+import torch
+
+from human2locoman.data.synthetic import write_dataset
+from human2locoman.errors import ConfigError, DataError
+from human2locoman.evaluation.cli import register
+from human2locoman.evaluation.evaluate import EvalConfig, EvalResult, evaluate, validation_loss
+from human2locoman.evaluation.report import write_report
+from human2locoman.evaluation.rollout import RolloutConfig
+from human2locoman.training.presets import load_preset
+from human2locoman.training.trainer import Trainer
+
+NAME = "locoman_unimanual_right"
+MODE = "unimanual-right"
+STEPS = 12
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """A smoke-trained checkpoint, its training data and a held-out directory of the same embodiment."""
+    torch.set_num_threads(1)
+    root = tmp_path_factory.mktemp("eval")
+    write_dataset(root / "robot", NAME, 3, 12, image_size=(32, 64), seed=0)
+    write_dataset(root / "val", NAME, 1, 10, image_size=(32, 64), seed=7)
+    write_dataset(root / "human", "human_unimanual_right", 1, 6, image_size=(32, 64), seed=1)
+    config = load_preset("mxt-scratch-smoke", ["steps=3", "eval_every=3", "checkpoint_every=3"])
+    Trainer(config, [root / "robot"], root / "run", progress=False).fit()
+    return {"checkpoint": root / "run" / "checkpoints" / "last", "val": root / "val", "human": root / "human",
+            "root": root}  # fmt: skip
+
+
+def run(trained: dict[str, Path], out: str, workers: int) -> EvalResult:
+    config = EvalConfig(
+        checkpoints={"smoke": trained["checkpoint"]},
+        out=trained["root"] / out,
+        rollout=RolloutConfig(mode=MODE, max_steps=STEPS, replan_every=4),
+        rollouts=1,
+        ood_rollouts=1,
+        workers=workers,
+        seed=11,
+        videos=1,
+        val_data=trained["val"],
+        progress=False,
+    )
+    return evaluate(config)
+
+
+def without_timing(result: EvalResult) -> dict[str, Any]:
+    data = copy.deepcopy(result.to_dict())
+    data.pop("timing")
+    for checkpoint in data["checkpoints"]:
+        for rollout in checkpoint["rollouts"]:
+            rollout.pop("seconds")
+    return data
+
+
+@pytest.fixture(scope="module")
+def serial(trained: dict[str, Path]) -> EvalResult:
+    return run(trained, "serial", workers=1)
+
+
+def test_same_seed_gives_the_same_result_in_one_process_or_a_pool(trained: dict[str, Path], serial: EvalResult) -> None:
+    again = run(trained, "again", workers=1)
+    pooled = run(trained, "pooled", workers=2)
+    assert without_timing(again) == without_timing(serial)
+    assert without_timing(pooled) == without_timing(serial)
+    rollouts = serial.checkpoints[0].records
+    assert [r.split for r in rollouts] == ["id", "ood"]
+    assert all(r.steps == STEPS for r in rollouts)  # the untrained-for-the-task policy never finishes early
+    assert (trained["root"] / "pooled" / "videos" / rollouts[0].video).is_file()
+
+
+def test_report_files(trained: dict[str, Path], serial: EvalResult) -> None:
+    out = trained["root"] / "serial"
+    paths = write_report(serial, out)
+    data = json.loads(paths["json"].read_text())
+    checkpoint = data["checkpoints"][0]
+    assert checkpoint["label"] == "smoke" and checkpoint["model"] == "mxt" and checkpoint["step"] == 3
+    assert set(checkpoint["metrics"]) == {"id", "ood"}
+    assert checkpoint["metrics"]["id"]["seeds"] == [serial.checkpoints[0].records[0].seed]
+    assert np.isfinite(checkpoint["val_loss"]) and checkpoint["val_loss"] > 0
+    markdown = paths["markdown"].read_text()
+    assert "| checkpoint | model | step | ID SR | ID TS | OOD SR | OOD TS | val loss |" in markdown
+    row = next(line for line in markdown.splitlines() if line.startswith("| smoke | mxt | 3 |"))
+    assert f"{checkpoint['val_loss']:.4f}" in row
+    assert paths["plot"].stat().st_size > 0
+    video = out / "videos" / serial.checkpoints[0].records[0].video
+    frames = imageio.mimread(str(video))
+    assert len(frames) == STEPS and frames[0].ndim == 3
+
+
+def test_validation_loss_uses_the_checkpoints_statistics(trained: dict[str, Path]) -> None:
+    own = validation_loss(trained["checkpoint"], trained["val"], MODE)
+    on_training_data = validation_loss(trained["checkpoint"], trained["root"] / "robot", MODE)
+    assert np.isfinite(own) and np.isfinite(on_training_data) and own != on_training_data
+    with pytest.raises(DataError, match="no episodes of"):
+        validation_loss(trained["checkpoint"], trained["human"], MODE)
+
+
+def h2l_eval(*argv: str) -> int:
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["eval", *argv])
+    return int(args.func(args))
+
+
+def test_h2l_eval_writes_the_report(trained: dict[str, Path]) -> None:
+    out = trained["root"] / "cli"
+    code = h2l_eval("--checkpoint", f"smoke={trained['checkpoint']}", "--task", "toy_collection", "--mode", MODE,
+                    "--rollouts", "1", "--ood-rollouts", "0", "--max-steps", "4", "--out", str(out))  # fmt: skip
+    assert code == 0
+    data = json.loads((out / "eval.json").read_text())
+    assert data["checkpoints"][0]["metrics"]["id"]["rollouts"] == 1
+    assert data["checkpoints"][0]["metrics"]["ood"]["rollouts"] == 0
+    assert (out / "summary.md").is_file()
+
+
+@pytest.mark.parametrize(
+    ("argv", "error", "message"),
+    [
+        (["--checkpoint", "{missing}"], DataError, "checkpoint directory not found"),
+        (["--checkpoint", "{checkpoint}", "--task", "laundry"], ConfigError, "unknown task 'laundry'"),
+        (["--checkpoint", "{checkpoint}", "--mode", "bimanual"], ConfigError, "not locoman_bimanual"),
+        (["--checkpoint", "{checkpoint}", "--workers", "0"], ConfigError, "--workers"),
+    ],
+)
+def test_h2l_eval_user_errors_are_one_line(
+    trained: dict[str, Path], tmp_path: Path, argv: list[str], error: type[Exception], message: str
+) -> None:
+    values = {"missing": str(tmp_path / "missing"), "checkpoint": str(trained["checkpoint"])}
+    with pytest.raises(error, match=message) as caught:
+        h2l_eval(*[a.format(**values) for a in argv], "--out", str(tmp_path / "out"))
+    assert "\n" not in str(caught.value)
