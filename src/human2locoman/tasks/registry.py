@@ -11,10 +11,16 @@ import yaml
 from human2locoman.errors import ConfigError
 from human2locoman.tasks.base import Task
 from human2locoman.tasks.pouring import Pouring
+from human2locoman.tasks.scooping import Scooping
 from human2locoman.tasks.shoe_rack import ShoeRack
 from human2locoman.tasks.toy_collection import ToyCollection
 
-TASKS: dict[str, type[Any]] = {"toy_collection": ToyCollection, "shoe_rack": ShoeRack, "pouring": Pouring}
+TASKS: dict[str, type[Any]] = {
+    "toy_collection": ToyCollection,
+    "shoe_rack": ShoeRack,
+    "pouring": Pouring,
+    "scooping": Scooping,
+}
 OBJECT_SETS = ("robot", "human", "ood")
 
 
