@@ -4,9 +4,9 @@ MXT at the quick preset's size (``mxt-scratch-quick``: paper model widths, main 
 chunk 20), random weights, identity statistics, LocoMan unimanual-right, on a kinematic robot (the
 loop's own cost is the runner's, so the jitter is what inference does to it). 60 Hz, ``--seconds`` per
 run, ``--runs`` runs per variant interleaved; per run the p99 of ``|period - 1/60 s|``, the median over
-runs is reported. Variants: background inference with whole chunks (k = h), background with k = 1 and
-temporal ensembling (inference back to back), and the baseline: synchronous inference (k = h) where the
-control tick waits for the network.
+runs is reported. Variants: inference on the runner's background thread or in its own process
+(``deploy.policy_process``), each with whole chunks (k = h) and with k = 1 plus temporal ensembling
+(inference back to back); the baseline: synchronous inference (k = h), the control tick waits for it.
 
     .venv/bin/python benchmarks/bench_runner.py --runs 3 --seconds 6
 """
@@ -14,6 +14,7 @@ control tick waits for the network.
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import platform
 import statistics
@@ -24,7 +25,8 @@ import torch
 
 from human2locoman.data import representation
 from human2locoman.data.statistics import ModalityStats, Statistics
-from human2locoman.deploy.runner import PolicyRunner, RunnerConfig
+from human2locoman.deploy.policy_process import ProcessPolicy
+from human2locoman.deploy.runner import ChunkPolicy, PolicyRunner, RunnerConfig
 from human2locoman.embodiments import default_registry
 from human2locoman.policy.inference import InferencePolicy
 from human2locoman.policy.registry import build_policy
@@ -35,11 +37,24 @@ from human2locoman.training.trainer import policy_config
 EMBODIMENT = "locoman_unimanual_right"
 PRESET = "mxt-scratch-quick"
 FPS = 60.0
-VARIANTS = {  # name: (replan_every or None for the chunk size, ensemble decay, background)
-    "background, k = h": (None, None, True),
-    "background, k = 1, ensembling m = 0.01": (1, 0.01, True),
-    "synchronous, k = h (baseline)": (None, None, False),
+VARIANTS = {  # name: (replan_every or None for the chunk size, ensemble decay, where inference runs)
+    "thread, k = h": (None, None, "thread"),
+    "thread, k = 1, ensembling m = 0.01": (1, 0.01, "thread"),
+    "process, k = h": (None, None, "process"),
+    "process, k = 1, ensembling m = 0.01": (1, 0.01, "process"),
+    "synchronous, k = h (baseline)": (None, None, "tick"),
+    "no network: an instant constant chunk (the machine's floor)": (None, None, "instant"),
 }
+
+
+class ConstantChunk:
+    """A policy that costs nothing: what the loop's jitter is without inference."""
+
+    def __init__(self, chunk: int) -> None:
+        self.chunk = {"body": np.zeros((chunk, 6)), "eef": np.zeros((chunk, 12)), "gripper": np.ones((chunk, 2))}
+
+    def predict_chunk(self, observation: object) -> dict[str, np.ndarray]:
+        return self.chunk
 
 
 def identity_statistics() -> Statistics:
@@ -50,6 +65,12 @@ def identity_statistics() -> Statistics:
             dim = representation.learning_dim(layout)
             stats[f"{kind}.{layout.name}"] = ModalityStats(np.zeros(dim, np.float32), np.ones(dim, np.float32), 1)
     return Statistics({EMBODIMENT: stats}, std_floor=1e-2)
+
+
+def quick_inference(threads: int) -> InferencePolicy:
+    """The policy process's factory."""
+    torch.set_num_threads(threads)
+    return quick_mxt()[0]
 
 
 def quick_mxt() -> tuple[InferencePolicy, int]:
@@ -67,12 +88,12 @@ def quick_mxt() -> tuple[InferencePolicy, int]:
     return InferencePolicy(policy, identity_statistics(), EMBODIMENT, sizes), chunk
 
 
-def one_run(inference: InferencePolicy, chunk: int, variant: str, seconds: float) -> dict[str, float]:
-    replan, decay, background = VARIANTS[variant]
+def one_run(policies: dict[str, ChunkPolicy], chunk: int, variant: str, seconds: float) -> dict[str, float]:
+    replan, decay, where = VARIANTS[variant]
     embodiment = default_registry()[EMBODIMENT]
     robot = KinematicRobot(embodiment, image_size=(480, 1280))
-    config = RunnerConfig(fps=FPS, replan_every=replan or chunk, ensemble_decay=decay, background=background)
-    runner = PolicyRunner(inference, robot, embodiment, config)
+    config = RunnerConfig(fps=FPS, replan_every=replan or chunk, ensemble_decay=decay, background=where != "tick")
+    runner = PolicyRunner(policies[where], robot, embodiment, config)
     runner.reset(0)
     stats = runner.run(round(seconds * FPS))
     runner.close()
@@ -94,11 +115,21 @@ def main() -> int:
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     inference, chunk = quick_mxt()
-    inference.predict_chunk(KinematicRobot(default_registry()[EMBODIMENT], image_size=(480, 1280)).reset(0))
+    process = ProcessPolicy(functools.partial(quick_inference, args.threads))
+    policies: dict[str, ChunkPolicy] = {
+        "thread": inference,
+        "tick": inference,
+        "process": process,
+        "instant": ConstantChunk(chunk),
+    }
+    first = KinematicRobot(default_registry()[EMBODIMENT], image_size=(480, 1280)).reset(0)
+    for policy in (inference, process):
+        policy.predict_chunk(first)
     results: dict[str, list[dict[str, float]]] = {name: [] for name in VARIANTS}
     for _ in range(args.runs):
         for name in VARIANTS:
-            results[name].append(one_run(inference, chunk, name, args.seconds))
+            results[name].append(one_run(policies, chunk, name, args.seconds))
+    process.close()
     command = " ".join(["benchmarks/bench_runner.py", *sys.argv[1:]])
     lines = [
         "## Policy runner",
