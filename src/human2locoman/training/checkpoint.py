@@ -137,11 +137,8 @@ def load_optimizer_state(
         per_param.setdefault(name, {})[entry] = value
     index = {id(p): i for i, p in enumerate(p for g in optimizer.param_groups for p in g["params"])}
     state_dict = optimizer.state_dict()
-    state_dict["state"] = {
-        index[id(params[name])]: {k: v.to(params[name].device) if k != "step" else v for k, v in entries.items()}
-        for name, entries in per_param.items()
-    }
-    optimizer.load_state_dict(state_dict)
+    state_dict["state"] = {index[id(params[name])]: entries for name, entries in per_param.items()}
+    optimizer.load_state_dict(state_dict)  # moves each state to its parameter's device and dtype
 
 
 # ---------------------------------------------------------------------------------------------- files
@@ -221,8 +218,8 @@ def read_tensors(directory: str | Path, filename: str = MODEL_FILE) -> dict[str,
         raise DataError(path, f"not a readable safetensors file ({exc})") from None
 
 
-def load_weights(model: nn.Module, tensors: Mapping[str, torch.Tensor], where: str, *, strict: bool = True) -> None:
-    """Copy ``tensors`` into ``model``; a shape or key mismatch is a one-line DataError."""
+def load_weights(model: nn.Module, tensors: Mapping[str, torch.Tensor], where: str) -> None:
+    """Copy all of ``model``'s weights from ``tensors``; a shape or key mismatch is a one-line DataError."""
     own = model.state_dict()
     for name, value in tensors.items():
         if name in own and own[name].shape != value.shape:
@@ -230,7 +227,7 @@ def load_weights(model: nn.Module, tensors: Mapping[str, torch.Tensor], where: s
                 where, f"'{name}' has shape {tuple(value.shape)}, the model expects {tuple(own[name].shape)}"
             )
     result = model.load_state_dict(dict(tensors), strict=False)
-    if strict and (result.missing_keys or result.unexpected_keys):
+    if result.missing_keys or result.unexpected_keys:
         problems = [f"missing {k}" for k in result.missing_keys[:3]] + [
             f"unexpected {k}" for k in result.unexpected_keys[:3]
         ]
