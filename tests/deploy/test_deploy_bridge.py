@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import socket
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -291,8 +294,11 @@ def test_the_runner_drives_the_fake_robot_over_the_bridge(fake_robot: FakeRobot)
         """Every chunk: the right gripper to 0.4."""
 
         def predict_chunk(self, observation: dict) -> dict[str, np.ndarray]:
-            return {"body": np.zeros((10, 6)), "eef": np.tile(observation["proprio"]["eef"], (10, 1)),
-                    "gripper": np.full((10, 2), 0.4)}  # fmt: skip
+            return {
+                "body": np.zeros((10, 6)),
+                "eef": np.tile(observation["proprio"]["eef"], (10, 1)),
+                "gripper": np.full((10, 2), 0.4),
+            }
 
     bridge = bridge_to(fake_robot, fps=200.0)
     runner = PolicyRunner(Reach(), bridge, UNI, RunnerConfig(fps=200.0, replan_every=10))
@@ -303,3 +309,47 @@ def test_the_runner_drives_the_fake_robot_over_the_bridge(fake_robot: FakeRobot)
     np.testing.assert_allclose(fake_robot.state[0:3], STANDING_RESET[0:3])  # body xyz held
     runner.close()
     bridge.close()
+
+
+def free_port_pair() -> int:
+    """A port ``p`` with ``p`` and ``p + 1`` free on loopback now."""
+    for _ in range(50):
+        with socket.socket() as first:
+            first.bind(("127.0.0.1", 0))
+            port = first.getsockname()[1]
+            with socket.socket() as second:
+                try:
+                    second.bind(("127.0.0.1", port + 1))
+                except OSError:
+                    continue
+        return port
+    raise RuntimeError("no free port pair")
+
+
+def test_h2l_fake_robot_serves_the_bridge_from_another_process() -> None:
+    port = free_port_pair()
+    command = [
+        sys.executable,
+        "-m",
+        "human2locoman.cli",
+        "fake-robot",
+        "--address",
+        f"tcp://127.0.0.1:{port}",
+        "--embodiment",
+        "locoman_bimanual",
+        "--seconds",
+        "60",
+    ]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    try:
+        bimanual = default_registry()["locoman_bimanual"]
+        bridge = BridgeRobot(BridgeConfig(address=f"tcp://127.0.0.1:{port}", connect_timeout_s=60.0), bimanual)
+        observation = bridge.reset(0)
+        assert set(observation["images"]) == {"main"}  # bimanual: no wrist camera
+        target = bridge.default_command()
+        target[19] = 0.3
+        assert wait_until(lambda: abs(bridge.step(target)["proprio"]["gripper"][1] - 0.3) < 1e-9)
+        bridge.close()
+    finally:
+        process.terminate()
+        process.wait(timeout=10)

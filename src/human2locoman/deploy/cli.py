@@ -46,6 +46,18 @@ def register(subparsers: Any) -> None:
     )
     parser.set_defaults(func=run_deploy)
 
+    fake = subparsers.add_parser(
+        "fake-robot",
+        help="serve a kinematic stand-in robot on the bridge (dry runs of h2l deploy --robot bridge)",
+        description="A kinematic robot behind the bridge: observations on ADDRESS, commands on the next port.",
+    )
+    fake.add_argument("--address", default="tcp://127.0.0.1:5555", help="where to publish observations")
+    fake.add_argument("--embodiment", default="locoman_unimanual_right", help="which views to send, the mode")
+    fake.add_argument("--token", default=None, help="token commands must carry (required for a non-local bind)")
+    fake.add_argument("--rate", type=float, default=60.0, help="observations per second (default: 60)")
+    fake.add_argument("--seconds", type=float, default=None, help="stop after that long (default: until Ctrl-C)")
+    fake.set_defaults(func=run_fake_robot)
+
 
 def run_deploy(args: argparse.Namespace) -> int:
     from human2locoman.deploy.loading import load_inference, robot_embodiment
@@ -93,6 +105,30 @@ def run_deploy(args: argparse.Namespace) -> int:
         stats.held_ticks,
         1e3 * stats.p99_period_deviation(args.fps),
     )
+    return 0
+
+
+def run_fake_robot(args: argparse.Namespace) -> int:
+    import time
+
+    from human2locoman.deploy.bridge import FakeRobot, parse_address
+    from human2locoman.embodiments import default_registry
+    from human2locoman.teleop.net import ListenerConfig
+
+    registry = default_registry()
+    if args.embodiment not in registry or registry[args.embodiment].body != "locoman":
+        raise ConfigError(f"--embodiment must be a robot embodiment, got {args.embodiment!r}")
+    if args.seconds is not None and not args.seconds > 0:
+        raise ConfigError(f"--seconds must be positive, got {args.seconds}")
+    host, port = parse_address(args.address)
+    deadline = None if args.seconds is None else time.monotonic() + args.seconds
+    with FakeRobot(
+        registry[args.embodiment], ListenerConfig(port=port, host=host, token=args.token), args.rate
+    ) as robot:
+        LOG.info("fake robot: observations on %s, commands on %s", robot.address, robot.command_address)
+        while deadline is None or time.monotonic() < deadline:
+            time.sleep(0.05)
+        LOG.info("fake robot: commands %s", robot.stats)
     return 0
 
 
