@@ -64,8 +64,9 @@ def handle(args: argparse.Namespace) -> int:
     config = _config(args)
     from human2locoman.training.trainer import Trainer
 
-    result = Trainer(config, args.data, args.out, resume=args.resume, progress=not args.no_progress).fit()
-    if result.losses:
+    trainer = Trainer(config, args.data, args.out, resume=args.resume, progress=not args.no_progress)
+    result = trainer.fit()
+    if result.losses and trainer.context.is_main:
         best = "n/a" if result.best_val_loss is None else f"{result.best_val_loss:.4f}"
         log.info(
             "done: %d steps, last loss %.4f, best val loss %s, run in %s",
