@@ -16,11 +16,19 @@ from human2locoman.errors import ConfigError, DataError
 from human2locoman.policy import registry
 from human2locoman.policy.base import Policy
 from human2locoman.policy.mxt.config import MXTConfig
-from human2locoman.policy.registry import available_policies, build_policy, make_config, register_policy
+from human2locoman.policy.registry import (
+    BUILTIN_MODULES,
+    available_policies,
+    build_policy,
+    make_config,
+    register_policy,
+)
 
 
 def test_the_four_policies_are_available() -> None:
-    assert available_policies() == ["hit", "hpt", "mxt", "mxt_agg"]
+    # Other tests may register policies of their own; the built-ins are always there.
+    assert sorted(BUILTIN_MODULES) == ["hit", "hpt", "mxt", "mxt_agg"]
+    assert set(BUILTIN_MODULES) <= set(available_policies())
     with pytest.raises(ConfigError, match="unknown policy 'act'"):
         make_config("act")
 
