@@ -36,12 +36,6 @@ def make_checkpoint(root: Path) -> Path:
     return root / "run" / "checkpoints" / "last"
 
 
-def cpu_seconds() -> float:
-    """User + system CPU time of this process and of its finished children (the pool's workers)."""
-    t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rollouts", type=int, default=4, help="rollouts per run (half in, half out of distribution)")
@@ -53,6 +47,7 @@ def main() -> None:
     from human2locoman.evaluation.evaluate import EvalConfig, evaluate
     from human2locoman.evaluation.rollout import RolloutConfig
 
+    load_start = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         checkpoint = make_checkpoint(root)
@@ -60,39 +55,36 @@ def main() -> None:
         ood = args.rollouts // 2
         rates: dict[int, list[float]] = {w: [] for w in args.workers}
         per_rollout: dict[int, list[float]] = {w: [] for w in args.workers}
-        cpu_rates: dict[int, list[float]] = {w: [] for w in args.workers}
         for run in range(args.runs):
             for workers in args.workers:
                 out = root / f"out-{run}-{workers}"
                 config = EvalConfig(
                     {"smoke": checkpoint}, out, rollout, args.rollouts - ood, ood, workers=workers, progress=False
                 )
-                start, cpu_start = time.perf_counter(), cpu_seconds()
+                start = time.perf_counter()
                 result = evaluate(config)
                 minutes = (time.perf_counter() - start) / 60.0
                 rates[workers].append(args.rollouts / minutes)
-                cpu_rates[workers].append(args.rollouts / ((cpu_seconds() - cpu_start) / 60.0))
                 per_rollout[workers].extend(r.seconds for r in result.checkpoints[0].records)
     load = os.getloadavg()[0]
+    busy = f"load average {load_start:.1f} at the start, {load:.1f} at the end"
     lines = [
         "## Evaluation",
         "",
         f"Machine: {platform.machine()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
-        f"load average {load:.1f} at the end (shared machine). MUJOCO_GL={os.environ['MUJOCO_GL']}.",
+        f"{busy} (shared machine). MUJOCO_GL={os.environ['MUJOCO_GL']}.",
         f"Command: `.venv/bin/python benchmarks/bench_eval.py --rollouts {args.rollouts} --max-steps "
         f"{args.max_steps} --runs {args.runs}`.",
         f"Smoke-trained MXT, toy collection unimanual-right, {args.rollouts} rollouts of {args.max_steps} steps at "
         f"30 Hz per run (quick render preset, re-plan every 8 steps = its chunk); median of {args.runs} runs, "
         "worker counts interleaved.",
         "",
-        "| workers | rollouts/min (wall, incl. start) | env steps/s (wall) | rollouts per CPU-minute "
-        "| median s per rollout (in its worker) |",
-        "|---|---|---|---|---|",
+        "| workers | rollouts/min (wall, incl. start) | env steps/s (wall) | median s per rollout (in its worker) |",
+        "|---|---|---|---|",
     ]
     for workers in args.workers:
         rate = statistics.median(rates[workers])
         lines.append(f"| {workers} | {rate:.1f} | {rate * args.max_steps / 60.0:.0f} | "
-                     f"{statistics.median(cpu_rates[workers]):.1f} | "
                      f"{statistics.median(per_rollout[workers]):.2f} |")  # fmt: skip
     base = statistics.median(rates[args.workers[0]])
     for workers in args.workers[1:]:

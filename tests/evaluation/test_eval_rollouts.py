@@ -13,6 +13,7 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 import torch
+import yaml
 
 from human2locoman.data.synthetic import write_dataset
 from human2locoman.errors import ConfigError, DataError
@@ -144,3 +145,17 @@ def test_h2l_eval_user_errors_are_one_line(
     with pytest.raises(error, match=message) as caught:
         h2l_eval(*[a.format(**values) for a in argv], "--out", str(tmp_path / "out"))
     assert "\n" not in str(caught.value)
+
+
+def test_a_task_config_without_the_ood_objects_fails_before_any_rollout(
+    trained: dict[str, Path], tmp_path: Path
+) -> None:
+    from human2locoman.tasks.registry import load_config
+
+    config = load_config("toy_collection")
+    del config["sets"]["ood"]
+    path = tmp_path / "toys.yaml"
+    path.write_text(yaml.safe_dump(config))
+    with pytest.raises(ConfigError, match="unknown object set 'ood'"):
+        h2l_eval("--checkpoint", str(trained["checkpoint"]), "--task-config", str(path), "--out", str(tmp_path / "o"))
+    assert not (tmp_path / "o").exists()

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from human2locoman.errors import ConfigError, DataError
+from human2locoman.errors import ConfigError, DataError, UserError
 from human2locoman.evaluation.metrics import SplitMetrics, summarize
 from human2locoman.evaluation.rollout import (
     SPLITS,
@@ -37,6 +37,10 @@ from human2locoman.evaluation.rollout import (
 
 LOG = logging.getLogger(__name__)
 VIDEO_DIR = "videos"
+
+
+class RolloutError(UserError):
+    """A user error raised inside a worker process, naming the rollout."""
 
 
 @dataclass(frozen=True)
@@ -72,6 +76,11 @@ class EvalConfig:
             raise ConfigError(f"--out {self.out}: exists and is not a directory")
         if self.val_data is not None and not self.val_data.is_dir():
             raise DataError(self.val_data, "--val-data: no such directory")
+
+    @property
+    def split_counts(self) -> dict[str, int]:
+        """Rollouts per checkpoint of each split."""
+        return {"id": self.rollouts, "ood": self.ood_rollouts}
 
 
 @dataclass
@@ -155,10 +164,9 @@ def video_name(label: str, split: str, index: int) -> str:
 
 def plan_jobs(config: EvalConfig) -> list[RolloutJob]:
     """Every rollout of the evaluation, checkpoint by checkpoint, in-distribution first."""
-    counts = {"id": config.rollouts, "ood": config.ood_rollouts}
     jobs = []
     for label, path in config.checkpoints.items():
-        for split, count in counts.items():
+        for split, count in config.split_counts.items():
             for index, seed in enumerate(rollout_seeds(config.seed, split, count)):
                 filmed = split == "id" and index < config.videos
                 video = config.out / VIDEO_DIR / video_name(label, split, index) if filmed else None
@@ -236,7 +244,10 @@ def evaluate(config: EvalConfig) -> EvalResult:
 
     c = config.rollout
     metas = {label: check_checkpoint(path, c.mode) for label, path in config.checkpoints.items()}
-    substeps = tuple(make_task(c.task, "locoman", c.mode, "robot", c.task_config).substeps)
+    tasks = [
+        make_task(c.task, "locoman", c.mode, SPLITS[s], c.task_config) for s, n in config.split_counts.items() if n
+    ]
+    substeps = tuple(tasks[0].substeps)  # every object set checked here, before any worker starts
     jobs = plan_jobs(config)
     LOG.info("eval: %d checkpoint(s) x (%d in-distribution + %d out-of-distribution) rollouts of %s %s, %d worker(s)",
              len(metas), config.rollouts, config.ood_rollouts, c.task, c.mode, config.workers)  # fmt: skip
@@ -302,4 +313,7 @@ def _init_worker(config: RolloutConfig) -> None:
 
 def _run_worker(job: RolloutJob) -> RolloutRecord:
     assert _SESSION is not None, "the pool initializer builds the session"
-    return _rollout(_SESSION, job)
+    try:
+        return _rollout(_SESSION, job)
+    except UserError as exc:  # re-raised as a plain UserError: subclasses with other signatures do not unpickle
+        raise RolloutError(f"rollout {job.label} {job.split} #{job.index} (seed {job.seed}): {exc}") from None

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from human2locoman.evaluation.evaluate import EvalResult
+from human2locoman.evaluation.evaluate import VIDEO_DIR, EvalResult
 from human2locoman.evaluation.rollout import RolloutRecord
 
 JSON_FILE = "eval.json"
@@ -37,7 +37,7 @@ def _rate(value: float, count: int, total: int) -> str:
 
 def markdown_summary(result: EvalResult, plot: str | None = None) -> str:
     """The summary: SR and TS per checkpoint and split (the paper's Table II layout), validation loss,
-    per-substep success, seeds and videos."""
+    per-substep success, and every rollout (seed, score, why it failed, video)."""
     lines = [
         f"# Evaluation: {result.task}, {result.mode}",
         "",
@@ -73,12 +73,14 @@ def markdown_summary(result: EvalResult, plot: str | None = None) -> str:
         lines.append(f"| {c.label} | " + " | ".join(cells) + " |")
     if plot:
         lines += ["", f"![per-substep success]({plot})"]
-    lines += ["", "## Rollouts", ""]
+    lines += ["", "## Rollouts", "", "| checkpoint | split | # | seed | score | steps | outcome | video |",
+              "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for c in result.checkpoints:
-        for split in ("id", "ood"):
-            seeds = ", ".join(str(s) for s in c.metrics[split].seeds) or "none"
-            lines.append(f"- {c.label}, {SPLIT_TITLES[split]} seeds: {seeds}")
-        lines += [f"- {c.label} video: [{r.video}](videos/{r.video})" for r in c.records if r.video]
+        for r in c.records:
+            video = f"[{r.video}]({VIDEO_DIR}/{r.video})" if r.video else ""
+            outcome = r.explanation.replace("|", "/")
+            lines.append(f"| {c.label} | {r.split} | {r.index} | {r.seed} | {r.score}/{r.max_score} | {r.steps} | "
+                         f"{outcome} | {video} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 

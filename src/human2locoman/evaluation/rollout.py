@@ -17,11 +17,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from human2locoman.errors import ConfigError
+
+if TYPE_CHECKING:
+    from human2locoman.tasks.base import TaskResult
 
 SPLITS = {"id": "robot", "ood": "ood"}
 """Evaluation split -> the task's object set."""
@@ -100,8 +103,8 @@ class RolloutRecord:
     seconds: float = 0.0
 
     @classmethod
-    def from_result(cls, job: RolloutJob, result: Any, seconds: float = 0.0) -> RolloutRecord:
-        """From a ``tasks.base.TaskResult`` (``flags (T, S)``)."""
+    def from_result(cls, job: RolloutJob, result: TaskResult, seconds: float = 0.0) -> RolloutRecord:
+        """From the task's result (``flags (T, S)``)."""
         flags = np.asarray(result.flags, dtype=bool).reshape(-1, len(result.substeps))
         completed = tuple(int(np.argmax(flags[:, i])) if flags[:, i].any() else None for i in range(flags.shape[1]))
         video = None if job.video is None else job.video.name
@@ -149,9 +152,9 @@ class RolloutRecord:
 
 @dataclass
 class RolloutOutcome:
-    """A task result (``tasks.base.TaskResult``) and, when asked, the ``(H, W, 3)`` third-person frames."""
+    """The task's result and, when asked, the ``(H, W, 3)`` third-person frame after every step."""
 
-    result: Any
+    result: TaskResult
     frames: list[np.ndarray]
 
 
