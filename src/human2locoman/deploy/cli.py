@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import functools
 import logging
+import os
 from typing import Any
 
 from human2locoman.errors import ConfigError
@@ -97,14 +98,19 @@ def run_deploy(args: argparse.Namespace) -> int:
         if args.robot == "bridge":
             LOG.info("deploy: bridge observations %s, %d blind ticks", robot.filter.stats, robot.blind_ticks)
     LOG.info(
-        "deploy: %d ticks, %d chunks (%d stale, %d rejected), %d held ticks, p99 period deviation %.2f ms",
+        "deploy: %d ticks, %d chunks (%d stale, %d rejected), %d held ticks",
         stats.ticks,
         stats.chunks,
         stats.stale_chunks,
         stats.rejected_chunks,
         stats.held_ticks,
-        1e3 * stats.p99_period_deviation(args.fps),
     )
+    if background:
+        LOG.info("deploy: p99 control-period deviation %.2f ms at %g Hz", 1e3 * stats.p99_period_deviation(args.fps),
+                 args.fps)  # fmt: skip
+    else:
+        wall = stats.tick_times[-1] - stats.tick_times[0] if len(stats.tick_times) > 1 else 0.0
+        LOG.info("deploy: simulated %.2f s in %.2f s of wall time", stats.ticks / args.fps, wall)
     return 0
 
 
@@ -139,6 +145,8 @@ def _make_robot(args: argparse.Namespace, embodiment: Any) -> Any:
         bridge = BridgeConfig(address=args.address, command_address=args.command_address, token=args.token,
                               fps=args.fps)  # fmt: skip
         return BridgeRobot(bridge, embodiment)
+    os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering, before mujoco loads
+    logging.getLogger("OpenGL").setLevel(logging.WARNING)
     from human2locoman.sim.env import EnvConfig, H2LEnv
     from human2locoman.teleop.robots import EnvRobot
 
