@@ -44,6 +44,16 @@ def test_scripted_operator_succeeds_on_a_sample_of_seeds(human: Demonstrator) ->
     assert np.argmax(flags[:, 0]) < np.argmax(flags[:, 1])  # grasp before release
 
 
+@pytest.mark.parametrize(("mode", "seeds"), [("unimanual-right", (0, 1)), ("bimanual", (2,))])
+def test_robot_operator_succeeds_through_the_teleop_mapping_and_controller(mode: str, seeds: tuple[int, ...]) -> None:
+    demonstrator = Demonstrator(CollectConfig(body="locoman", mode=mode))
+    try:
+        outcomes = [demonstrator.run(seed) for seed in seeds]
+    finally:
+        demonstrator.close()
+    assert all(o.result.success for o in outcomes), [o.result.explanation for o in outcomes]
+
+
 def test_doing_nothing_scores_zero(human: Demonstrator) -> None:
     result = _rollout(human, 0, lambda env, t: env.default_command())
     assert result.score == 0 and not result.success and "grasp" in result.explanation

@@ -28,7 +28,8 @@ def test_every_seed_places_toys_inside_their_areas_without_overlap(body: str, mo
             for toy, area in zip(plan.targets.values(), task.layout.areas, strict=True)
         ]
         for pose, toy, area in placed:
-            assert area.contains(pose[:2], margin=toy.radius - 1e-9)
+            assert area.contains(pose[:2], margin=0.0 if area.centres else toy.radius - 1e-9)
+            assert task.layout.yaw[0] <= pose[5] <= task.layout.yaw[1]
             assert pose[2] == pytest.approx(area.z + toy.half_height)
             assert not task.layout.basket.contains(pose[:3])
         for (a, ta, _), (b, tb, _) in itertools.combinations(placed, 2):
@@ -78,6 +79,17 @@ def test_substeps_latch_in_order_and_score_as_the_paper() -> None:
     result = monitor.result()
     assert result.success and result.score == 3 == result.max_score
     assert result.flags.tolist() == [[False, False], [True, False], [True, True]]
+
+
+def test_a_substep_with_parts_needs_each_part_once() -> None:
+    monitor = SubstepMonitor(("grasp", "release"))
+    monitor.update({"grasp": {"a": True, "b": False}, "release": {"a": True, "b": False}}, {})
+    assert monitor.result().score == 0  # toy b not grasped yet; a's release does not count before the grasp
+    monitor.update({"grasp": {"a": False, "b": True}, "release": {"a": False, "b": True}}, {})
+    assert monitor.result().done.tolist() == [True, False]  # grasp complete; only b is released now
+    monitor.update({"grasp": {"a": False, "b": False}, "release": {"a": True, "b": False}}, {})
+    result = monitor.result()
+    assert result.success and result.flags.sum(axis=0).tolist() == [2, 1]
 
 
 def test_bad_task_configs_name_what_is_wrong(tmp_path) -> None:

@@ -12,6 +12,7 @@ forward, y left, z up. Placements are world poses ``(6,)`` xyz + rpy.
 from __future__ import annotations
 
 import abc
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -39,11 +40,15 @@ def _floats(value: Any, count: int, where: str) -> tuple[float, ...]:
 
 @dataclass(frozen=True)
 class Area:
-    """An axis-aligned rectangle on a surface: ``center`` (x, y), ``half`` extents (hx, hy), surface height ``z``."""
+    """An axis-aligned rectangle on a surface: ``center`` (x, y), ``half`` extents (hx, hy), surface height ``z``.
+
+    Objects placed in it keep their whole footprint inside, or only their centre when ``centres`` (for a
+    narrow stand an object may overhang)."""
 
     center: tuple[float, float]
     half: tuple[float, float]
     z: float = 0.0
+    centres: bool = False
 
     def __post_init__(self) -> None:
         if len(self.center) != 2 or len(self.half) != 2 or min(self.half) < 0 or not np.isfinite(self.z):
@@ -55,11 +60,16 @@ class Area:
             center=_floats(raw.get("center"), 2, f"{where}.center"),  # type: ignore[arg-type]
             half=_floats(raw.get("half"), 2, f"{where}.half"),  # type: ignore[arg-type]
             z=float(raw.get("z", 0.0)),
+            centres=bool(raw.get("centres", False)),
         )
 
     def mirrored(self) -> Area:
         """The same rectangle reflected across the xz plane (right <-> left)."""
-        return Area((self.center[0], -self.center[1]), self.half, self.z)
+        return Area((self.center[0], -self.center[1]), self.half, self.z, self.centres)
+
+    def room(self, radius: float) -> np.ndarray:
+        """``(2,)`` how far (m) the centre of an object of footprint ``radius`` may move from the area's centre."""
+        return np.asarray(self.half) - (0.0 if self.centres else radius)
 
     def contains(self, xy: np.ndarray, margin: float = 0.0) -> bool:
         """True when ``xy (2,)`` lies inside the rectangle shrunk by ``margin``."""
@@ -161,13 +171,13 @@ def sample_positions(
     keepout: list[tuple[np.ndarray, float]] = (),  # type: ignore[assignment]
     clearance: float = 0.01,
 ) -> np.ndarray:
-    """``(n, 2)`` xy positions, object ``i`` of radius ``radii[i]`` inside ``areas[i]``, no two footprints (nor a
+    """``(n, 2)`` xy positions, object ``i`` of radius ``radii[i]`` in ``areas[i]``, no two footprints (nor a
     keep-out circle ``(xy, radius)``) closer than ``clearance``. Rejection sampling; a ConfigError when the
     areas are too small."""
     placed: list[tuple[np.ndarray, float]] = list(keepout)
     out = np.zeros((len(radii), 2))
     for i, (radius, area) in enumerate(zip(radii, areas, strict=True)):
-        room = np.asarray(area.half) - radius
+        room = area.room(radius)
         if np.any(room < 0):
             raise ConfigError(f"placement: an object of radius {radius:.3f} m does not fit in area {area}")
         for _ in range(PLACEMENT_TRIES):
@@ -224,23 +234,32 @@ class TaskResult:
 
 
 class SubstepMonitor:
-    """Latches a task's substeps in order from per-step conditions and keeps their flags over time."""
+    """Latches a task's substeps in order from per-step conditions and keeps their flags over time.
+
+    A substep's condition is a bool, or ``{part: bool}`` when it has parts that may happen at different times
+    (each toy of a bimanual collection is grasped when its hand gets to it): each part latches on its own and
+    the substep is done once all have."""
 
     def __init__(self, substeps: tuple[str, ...]) -> None:
         self.substeps = substeps
         self._done = np.zeros(len(substeps), dtype=bool)
+        self._parts: dict[str, set[str]] = {name: set() for name in substeps}
         self._history: list[np.ndarray] = []
         self._last_failure: str = ""
 
-    def update(self, conditions: dict[str, bool], why_not: dict[str, str]) -> np.ndarray:
-        """Record one step: ``conditions[name]`` whether the substep's condition holds now, ``why_not[name]``
-        why not (for the explanation). Returns ``(S,)`` the done flags."""
+    def update(self, conditions: Mapping[str, bool | Mapping[str, bool]], why_not: Mapping[str, str]) -> np.ndarray:
+        """Record one step: ``conditions[name]`` whether the substep's condition (or each of its parts) holds
+        now, ``why_not[name]`` why not (for the explanation). Returns ``(S,)`` the done flags."""
         for i, name in enumerate(self.substeps):
             if self._done[i]:
                 continue
-            if conditions[name]:
-                self._done[i] = True
+            condition = conditions[name]
+            if isinstance(condition, Mapping):
+                self._parts[name].update(part for part, holds in condition.items() if holds)
+                self._done[i] = self._parts[name] >= set(condition)
             else:
+                self._done[i] = bool(condition)
+            if not self._done[i]:
                 self._last_failure = why_not.get(name, "")
                 break
         self._history.append(self._done.copy())
@@ -277,8 +296,9 @@ class Task(abc.ABC):
         """The placements and targets of episode ``seed`` (deterministic in the seed)."""
 
     @abc.abstractmethod
-    def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
-        """Whether each substep's condition holds in the simulator now, and a reason for each that does not."""
+    def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, Any], dict[str, str]]:
+        """Whether each substep's condition (a bool, or ``{part: bool}``, see :class:`SubstepMonitor`) holds in
+        the simulator now, and a reason for each that does not."""
 
     def monitor(self) -> SubstepMonitor:
         return SubstepMonitor(self.substeps)

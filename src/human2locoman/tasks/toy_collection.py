@@ -2,8 +2,9 @@
 
 Unimanual: one toy in one rectangle beside the basket (the config gives the right-hand layout; the left
 one is its mirror image). Bimanual: one toy in each of two rectangles either side of the basket, one per
-hand. Substeps: ``grasp`` (every toy held: lifted ``grasp_lift`` above its resting height within
-``grasp_distance`` of its hand's grasp point) and ``release`` (every toy inside the basket, let go).
+hand. Substeps: ``grasp`` (every toy has been held: lifted ``grasp_lift`` above its resting height within
+``grasp_distance`` of its hand's grasp point) and ``release`` (every toy inside the basket, let go); with two
+toys each is a part that may happen at its own time.
 """
 
 from __future__ import annotations
@@ -79,11 +80,13 @@ class Basket:
 
 @dataclass(frozen=True)
 class Layout:
-    """Where toys go and where the basket stands, for one embodiment and mode; ``areas`` in hand order."""
+    """Where toys go and where the basket stands, for one embodiment and mode; ``areas`` in hand order, toy
+    ``yaw`` range (rad)."""
 
     areas: tuple[Area, ...]
     basket: Basket
     fixtures: tuple[ObjectSpec, ...]
+    yaw: tuple[float, float] = (-np.pi / 2, np.pi / 2)
 
 
 class ToyCollection(Task):
@@ -126,12 +129,17 @@ class ToyCollection(Task):
             raise ConfigError(f"{where}.areas: needs {2 if mode == 'bimanual' else 1} area(s), got {len(areas)}")
         if mode == "unimanual-left":
             areas, basket = tuple(a.mirrored() for a in areas), basket.mirrored()
-        fixtures = tuple(
-            fixture_from_dict(raw, f"scenes.{body}.fixtures[{i}]") for i, raw in enumerate(scene.get("fixtures", []))
-        )
+        entries = [(f"scenes.{body}.fixtures", raw) for raw in scene.get("fixtures", [])]
+        entries += [(f"{where}.fixtures", raw) for raw in scene[key].get("fixtures", [])]
+        fixtures = tuple(fixture_from_dict(raw, f"{at}[{raw.get('name', '?')}]") for at, raw in entries)
         if mode == "unimanual-left":
             fixtures = tuple(_mirrored(f) for f in fixtures)
-        return Layout(areas, basket, fixtures)
+        lo, hi = (float(v) for v in scene[key].get("yaw", (-np.pi / 2, np.pi / 2)))
+        if not lo <= hi:
+            raise ConfigError(f"{where}.yaw: needs [low, high] with low <= high, got {[lo, hi]}")
+        if mode == "unimanual-left":
+            lo, hi = -hi, -lo
+        return Layout(areas, basket, fixtures, (lo, hi))
 
     def objects(self) -> tuple[ObjectSpec, ...]:
         toys = tuple(toy.spec(tuple(park_pose(i, toy)[:3])) for i, toy in enumerate(self.toys))
@@ -146,24 +154,26 @@ class ToyCollection(Task):
         poses = {toy.name: park_pose(i, toy) for i, toy in enumerate(self.toys)}
         targets: dict[str, Any] = {}
         for hand, toy, (x, y), area in zip(self.hands, toys, xy, self.layout.areas, strict=True):
-            yaw = float(rng.uniform(-np.pi / 2, np.pi / 2))
+            yaw = float(rng.uniform(*self.layout.yaw))
             poses[toy.name] = np.array([x, y, area.z + toy.half_height, 0.0, 0.0, yaw])
             targets[hand] = toy
         return EpisodePlan(seed=seed, object_poses=poses, targets=targets)
 
-    def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
-        grasped, released, why = True, True, {}
+    def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, Any], dict[str, str]]:
+        """Per toy (a part of each substep): held now, and in the basket and let go now."""
+        grasped, released, why = {}, {}, {}
         for hand, toy in plan.targets.items():
             position = body_position(env, toy.name)
             rest_z = plan.object_poses[toy.name][2]
             gap = float(np.linalg.norm(position - grasp_point(env, hand)))
             lifted = position[2] - rest_z
-            if not (lifted >= self.grasp_lift and gap <= self.grasp_distance):
-                grasped = False
+            in_basket = self.layout.basket.contains(position)
+            grasped[toy.name] = bool(lifted >= self.grasp_lift and gap <= self.grasp_distance)
+            released[toy.name] = bool(in_basket and gap > self.grasp_distance)
+            if not grasped[toy.name]:
                 why["grasp"] = f"{toy.name} lifted {lifted * 100:.1f} cm, {gap * 100:.1f} cm from the {hand} hand"
-            if not (self.layout.basket.contains(position) and gap > self.grasp_distance):
-                released = False
-                where = "in the basket" if self.layout.basket.contains(position) else "outside the basket"
+            if not released[toy.name]:
+                where = "in the basket" if in_basket else "outside the basket"
                 why["release"] = f"{toy.name} {where} at {np.round(position, 3).tolist()}, {gap * 100:.1f} cm from hand"
         return {"grasp": grasped, "release": released}, why
 

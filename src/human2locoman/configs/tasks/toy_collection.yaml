@@ -1,6 +1,8 @@
 # Toy collection (paper Sec. IV-A, TC-Uni / TC-Bi). World frame: origin on the floor below the embodiment
 # at reset, x forward, y left, z up; sizes are MuJoCo half-sizes (box hx hy hz, sphere r, cylinder and
 # capsule r + half length, standing upright). The unimanual layout is the right hand's; the left mirrors it.
+# Fixtures: `scenes.<body>.fixtures` are in every layout, `scenes.<body>.<layout>.fixtures` in that one only.
+# `yaw`: range of the toys' heading (rad), default [-pi/2, pi/2].
 # Add a toy: append it to `toys` and name it in a set.
 grasp_lift: 0.03      # m above its resting height ...
 grasp_distance: 0.06  # ... and at most this far from the hand's grasp point: grasped
@@ -52,12 +54,20 @@ scenes:
     bimanual:
       areas: [{center: [0.47, -0.24], half: [0.06, 0.07], z: 0.75}, {center: [0.47, 0.24], half: [0.06, 0.07], z: 0.75}]
       basket: {center: [0.47, 0.0], half: [0.07, 0.08], z: 0.75, height: 0.07}
-  locoman:  # on three legs; toys on a low platform ahead of the lifted gripper, basket on the ground beside it
-    fixtures:
-      - {name: platform, shape: box, size: [0.04, 0.045, 0.06], pos: [0.575, -0.075, 0.06], rgba: [0.35, 0.55, 0.75, 1]}
-    unimanual:
+  locoman:
+    unimanual:  # on three legs: toys on a low platform ahead of the lifted gripper, basket on the ground beside it
+      fixtures:
+        - {name: platform, shape: box, size: [0.04, 0.045, 0.06], pos: [0.575, -0.075, 0.06], rgba: [0.35, 0.55, 0.75, 1]}
       areas: [{center: [0.555, -0.07], half: [0.035, 0.04], z: 0.12}]
+      yaw: [1.32, 1.82]  # long side roughly toward the robot: the jaws (no wrist yaw) close across the narrow one
       basket: {center: [0.53, 0.03], half: [0.045, 0.04], z: 0.006, height: 0.06}
-    bimanual:
-      areas: [{center: [0.45, -0.2], half: [0.04, 0.04], z: 0.0}, {center: [0.45, 0.2], half: [0.04, 0.04], z: 0.0}]
-      basket: {center: [0.45, 0.0], half: [0.05, 0.06], z: 0.006, height: 0.08}
+    bimanual:  # sitting up: a narrow stand inside each gripper (its palm passes behind), the basket between
+      fixtures:
+        - {name: stand_right, shape: box, size: [0.012, 0.022, 0.12], pos: [0.56, -0.11, 0.12], rgba: [0.35, 0.55, 0.75, 1]}
+        - {name: stand_left, shape: box, size: [0.012, 0.022, 0.12], pos: [0.56, 0.11, 0.12], rgba: [0.35, 0.55, 0.75, 1]}
+        - {name: basket_stand, shape: box, size: [0.05, 0.07, 0.097], pos: [0.58, 0.0, 0.097], rgba: [0.55, 0.4, 0.3, 1]}
+      areas:  # toy centres (they may overhang their stand)
+        - {center: [0.56, -0.11], half: [0.003, 0.01], z: 0.24, centres: true}
+        - {center: [0.56, 0.11], half: [0.003, 0.01], z: 0.24, centres: true}
+      basket: {center: [0.58, 0.0], half: [0.035, 0.06], z: 0.2, height: 0.04}
+      yaw: [1.32, 1.82]

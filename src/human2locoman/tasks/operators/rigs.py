@@ -41,6 +41,9 @@ class Rig(Protocol):
     lift_m: float
     drop_clearance_m: float
     reach_error_m: float
+    rest_grip_open: bool
+    rise_first_m: float
+    hands_take_turns: bool
 
     def head(self, t: float) -> np.ndarray: ...
 
@@ -74,6 +77,9 @@ class HumanRig:
     lift_m = 0.12
     drop_clearance_m = 0.06
     reach_error_m = 0.015
+    rest_grip_open = True
+    rise_first_m = 0.0
+    hands_take_turns = False
     grasp_above_centre_m = 0.01
     """The pinch closes a little above the centre, so the index tip stays off the table."""
     grasp_pitch = 0.15
@@ -95,7 +101,7 @@ class HumanRig:
         return self._head
 
     def grasp_target(self, hand: Hand, centre: np.ndarray, width: float) -> np.ndarray:
-        return np.asarray(centre) + (0.0, 0.0, self.grasp_above_centre_m)
+        return np.asarray(centre) + np.array([0.0, 0.0, self.grasp_above_centre_m])
 
     def approach(self, hover_m: float, error: tuple[float, float]) -> np.ndarray:
         """From above (x and y missed)."""
@@ -120,12 +126,23 @@ class HumanRig:
 
 
 class RobotRig:
-    """LocoMan teleoperated by eq. 1 from a standing operator (``env.agent`` a ``LocoManRobot``)."""
+    """LocoMan teleoperated by eq. 1 from a standing operator (``env.agent`` a ``LocoManRobot``).
+
+    Its grippers point forward and close sideways (along y). Standing on three legs (unimanual) the gripper
+    comes in from behind, level with the object; sitting up (bimanual) it comes down from above."""
 
     hover = (0.045, 0.06)
     lift_m = 0.045
     drop_clearance_m = 0.045
     reach_error_m = 0.005
+    rest_grip_open = False
+    """The gripper stays closed until it is near the object (an open jaw sweeps a wide space)."""
+    rise_first_m = 0.0
+    """Sitting, the hand first rises by this much so that the palm (behind and below the grasp centre) clears
+    the objects on its way."""
+    hands_take_turns = False
+    """Sitting, the front feet collide when both grippers are near the middle: one hand waits to carry its
+    toy over until the other has left the basket."""
     grasp_above_centre_m = 0.003
     pad_offset_m = 0.015
     """The fixed pad's inner face is this far to the side of the eef site (+y for the right gripper, -y left);
@@ -134,6 +151,12 @@ class RobotRig:
 
     def __init__(self, env: Any, mapping: MappingConfig | None = None) -> None:
         self.mapping = mapping or MappingConfig()
+        self.from_above = env.config.mode == "bimanual"
+        if self.from_above:
+            self.hover = (0.05, 0.07)
+            self.rise_first_m = 0.05
+            self.hands_take_turns = True
+            self.grasp_above_centre_m = 0.008
         self._p0 = env.default_command()
         self._head = geometry.make_pose(np.eye(3), ROBOT_HEAD)
 
@@ -144,10 +167,12 @@ class RobotRig:
         """The object's side just clear of the fixed pad, so the closing jaw presses it against the pad."""
         side = 1.0 if hand == "right" else -1.0
         lateral = side * (width / 2.0 + self.pad_clearance_m - self.pad_offset_m)
-        return np.asarray(centre) + (0.0, lateral, self.grasp_above_centre_m)
+        return np.asarray(centre) + np.array([0.0, lateral, self.grasp_above_centre_m])
 
     def approach(self, hover_m: float, error: tuple[float, float]) -> np.ndarray:
-        """From behind, the open fingers pointing forward (y and z missed)."""
+        """From behind (y and z missed) or, sitting, from above (x and y missed)."""
+        if self.from_above:
+            return np.array([error[0], error[1], hover_m])
         return np.array([-hover_m, error[0], abs(error[1])])
 
     def rest(self, hand: Hand) -> np.ndarray:

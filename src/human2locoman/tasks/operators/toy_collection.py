@@ -34,19 +34,45 @@ def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: Any) ->
         widths = {hand: _width_across_y(toy, yaws[hand]) for hand, toy in plan.targets.items()}
         rig = RobotRig(env)
     to_unified = geometry.pose_inverse(env.agent.unified_frame)
-    drop = geometry.transform_points(to_unified, task.layout.basket.drop_point()[None])[0]
-    paths, styles = {}, {}
-    for hand, toy in plan.targets.items():
+    hands = list(plan.targets)
+    if rig.hands_take_turns:
+        hands = [hands[i] for i in rng.permutation(len(hands))]
+    paths, styles, basket_free_s = {}, {}, 0.0
+    for hand in hands:
+        toy = plan.targets[hand]
         style = Style.draw(rng, rig.hover, rig.reach_error_m)
         grasp = rig.grasp_target(hand, env.object_pose(toy.name)[:3], widths[hand])
-        paths[hand] = _pick_and_place(rig, hand, grasp, toy.half_height, drop, style, rng)
-        styles[hand] = style
+        drop = geometry.transform_points(to_unified, _drop_point(task, hand)[None])[0]
+        path, clear_s = _pick_and_place(rig, hand, grasp, toy.half_height, drop, style, rng, basket_free_s)
+        paths[hand], styles[hand] = path, style
+        if rig.hands_take_turns:
+            basket_free_s = clear_s
     return PathOperator(rig, paths, styles)
 
 
+def _drop_point(task: ToyCollection, hand: str) -> np.ndarray:
+    """``(3,)`` world point over the basket where ``hand`` lets go: the centre, or with two hands well inside
+    the hand's own half (so the two grippers keep apart)."""
+    basket = task.layout.basket
+    point = basket.drop_point()
+    if task.mode == "bimanual":
+        point[1] += (-0.7 if hand == "right" else 0.7) * basket.half[1]
+    return point
+
+
 def _pick_and_place(
-    rig: Any, hand: str, grasp: np.ndarray, half_height: float, drop: np.ndarray, style: Style, rng: np.random.Generator
-) -> HandPath:
+    rig: Any,
+    hand: str,
+    grasp: np.ndarray,
+    half_height: float,
+    drop: np.ndarray,
+    style: Style,
+    rng: np.random.Generator,
+    carry_after_s: float = 0.0,
+) -> tuple[HandPath, float]:
+    """The hand's path, waiting over the toy so that it carries it over no earlier than ``carry_after_s``, and
+    the time (s) at which it has left the basket again."""
+
     def seconds(base: float) -> float:
         return base * float(rng.uniform(0.9, 1.1)) / style.speed
 
@@ -57,13 +83,22 @@ def _pick_and_place(
     over_basket = drop + (rig.drop_clearance_m + half_height) * up
     carry_mid = 0.5 * (lifted + over_basket) + CARRY_ARC_M * up
     rest = rig.rest(hand)
-    path = HandPath().add(0.0, rest, True)
-    path.add(seconds(1.0), missed, True).add(seconds(0.35), ready, True).hold(style.pause_s)
-    path.add(seconds(0.6), grasp, True).hold(0.15).hold(seconds(0.8), False).hold(style.pause_s, False)
-    path.add(seconds(0.5), lifted, False).add(seconds(0.45), carry_mid, False).add(seconds(0.45), over_basket, False)
+    path = HandPath().add(0.0, rest, rig.rest_grip_open)
+    if rig.rise_first_m > 0:
+        path.add(seconds(0.4), rest + rig.rise_first_m * up, rig.rest_grip_open)
+    path.add(seconds(1.0), missed, rig.rest_grip_open).add(seconds(0.35), ready, True).hold(style.pause_s)
+    descend_s, close_s, lift_s = seconds(0.6), seconds(0.8), seconds(0.5)
+    pick_s = descend_s + 0.15 + close_s + style.pause_s + lift_s
+    if path.end_s + pick_s < carry_after_s:
+        path.hold(carry_after_s - pick_s - path.end_s)
+    path.add(descend_s, grasp, True).hold(0.15).hold(close_s, False).hold(style.pause_s, False)
+    path.add(lift_s, lifted, False)
+    path.add(seconds(0.45), carry_mid, False).add(seconds(0.45), over_basket, False)
     path.hold(style.pause_s, False).hold(seconds(0.3), True).hold(0.2, True)
-    path.add(seconds(0.6), 0.5 * (over_basket + rest) + 0.03 * up, True).add(seconds(0.4), rest, True)
-    return path
+    path.add(seconds(0.6), 0.5 * (over_basket + rest) + 0.03 * up, True)
+    clear_s = path.end_s
+    path.add(seconds(0.4), rest, True)
+    return path, clear_s
 
 
 def _pinch(toy: Item, yaw: float) -> tuple[float, float]:
