@@ -1,8 +1,9 @@
 """Demonstration generation: frames/s of scripted toy-collection demonstrations at the quick resolution.
 
-Runs ``collect`` for human TC-Uni with 1 and 2 worker processes (JPEG, 30 Hz, 120x320 main view), three
-times each, and the 20-seed in-distribution success rate of the human and robot operators.
-Prints a markdown section for benchmarks/RESULTS.md.
+Runs ``collect`` (TC-Uni right, JPEG, 30 Hz, 120x320 main view, 120x160 wrist for the robot) for the human
+with 1 and 2 worker processes and for the robot with 2, three times each, then the 20-seed
+in-distribution success rate of each operator in each mode. Prints a markdown section for
+benchmarks/RESULTS.md.
 """
 
 from __future__ import annotations
@@ -24,12 +25,12 @@ REPEATS = 3
 RATE_SEEDS = 20
 
 
-def frames_per_second(workers: int) -> tuple[float, float]:
+def frames_per_second(body: str, workers: int) -> tuple[float, float]:
     """Median frames/s and s/trajectory over ``REPEATS`` runs of ``EPISODES`` demonstrations."""
     rates, per_episode = [], []
     for _ in range(REPEATS):
         with tempfile.TemporaryDirectory() as out:
-            config = CollectConfig(episodes=EPISODES, out=Path(out), workers=workers, progress=False)
+            config = CollectConfig(body=body, episodes=EPISODES, out=Path(out), workers=workers, progress=False)
             start = time.perf_counter()
             entries = collect(config)
             elapsed = time.perf_counter() - start
@@ -38,8 +39,8 @@ def frames_per_second(workers: int) -> tuple[float, float]:
     return statistics.median(rates), statistics.median(per_episode)
 
 
-def success_rate(body: str) -> float:
-    demonstrator = Demonstrator(CollectConfig(body=body, mode="unimanual-right"))
+def success_rate(body: str, mode: str) -> float:
+    demonstrator = Demonstrator(CollectConfig(body=body, mode=mode))
     try:
         return sum(demonstrator.run(seed).result.success for seed in range(RATE_SEEDS)) / RATE_SEEDS
     finally:
@@ -52,18 +53,20 @@ def main() -> None:
         "",
         f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs (shared), Python "
         f"{sys.version.split()[0]}. Command: `.venv/bin/python benchmarks/bench_collect.py`.",
-        f"Human TC-Uni, quick resolution (main 120x320 JPEG), 30 Hz, {EPISODES} demonstrations per run, "
+        f"TC-Uni right, quick resolution (JPEG), 30 Hz, {EPISODES} demonstrations per run, "
         f"median of {REPEATS} runs (process start-up and env build included).",
         "",
-        "| workers | frames/s | s per trajectory | 300 trajectories |",
-        "|---|---|---|---|",
+        "| embodiment | workers | frames/s | s per trajectory | 300 trajectories |",
+        "|---|---|---|---|---|",
     ]
-    for workers in (1, 2):
-        fps, seconds = frames_per_second(workers)
-        lines.append(f"| {workers} | {fps:.0f} | {seconds:.2f} | {300 * seconds / 60:.1f} min |")
-    lines += ["", f"Operator success, {RATE_SEEDS} in-distribution seeds (TC-Uni right):", ""]
+    for body, workers in (("human", 1), ("human", 2), ("locoman", 2)):
+        fps, seconds = frames_per_second(body, workers)
+        lines.append(f"| {body} | {workers} | {fps:.0f} | {seconds:.2f} | {300 * seconds / 60:.1f} min |")
+    lines += ["", f"Operator success on {RATE_SEEDS} in-distribution seeds (0..{RATE_SEEDS - 1}):", ""]
+    lines += ["| embodiment | unimanual-right | unimanual-left | bimanual |", "|---|---|---|---|"]
     for body in ("human", "locoman"):
-        lines.append(f"- {body}: {100 * success_rate(body):.0f}%")
+        rates = [f"{100 * success_rate(body, mode):.0f}%" for mode in ("unimanual-right", "unimanual-left", "bimanual")]
+        lines.append(f"| {body} | {' | '.join(rates)} |")
     sys.stdout.write("\n".join(lines) + "\n")
 
 
