@@ -100,7 +100,8 @@ def plot_substeps(result: EvalResult, path: Path) -> Path:
         for k, c in enumerate(result.checkpoints):
             m = c.metrics[split]
             values = [*m.substep_success.values(), m.success_rate]
-            ax.bar(x + (k - (len(result.checkpoints) - 1) / 2) * width, values, width, label=c.label)
+            bars = ax.bar(x + (k - (len(result.checkpoints) - 1) / 2) * width, values, width, label=c.label)
+            ax.bar_label(bars, fmt="%.2f", fontsize="x-small")
         ax.set_xticks(x, names)
         ax.set_ylim(0.0, 1.0)
         ax.set_title(f"{SPLIT_TITLES[split]} ({result.checkpoints[0].metrics[split].rollouts} rollouts)")
