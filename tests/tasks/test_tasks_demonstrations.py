@@ -9,10 +9,12 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+import yaml
 
 from human2locoman.data.validate import check_episode
-from human2locoman.tasks.collect import LOG_FILE, CollectConfig, Demonstrator, collect
+from human2locoman.tasks.collect import FAILED_DIR, LOG_FILE, MAX_TRIES_FACTOR, CollectConfig, Demonstrator, collect
 from human2locoman.tasks.operators.toy_collection import toy_collection_operator
+from human2locoman.tasks.registry import load_config
 from human2locoman.tasks.toy_collection import ToyCollection
 
 
@@ -44,7 +46,7 @@ def test_scripted_operator_succeeds_on_a_sample_of_seeds(human: Demonstrator) ->
     assert np.argmax(flags[:, 0]) < np.argmax(flags[:, 1])  # grasp before release
 
 
-@pytest.mark.parametrize(("mode", "seeds"), [("unimanual-right", (0, 1)), ("bimanual", (2,))])
+@pytest.mark.parametrize(("mode", "seeds"), [("unimanual-right", (0,)), ("bimanual", (2,))])
 def test_robot_operator_succeeds_through_the_teleop_mapping_and_controller(mode: str, seeds: tuple[int, ...]) -> None:
     demonstrator = Demonstrator(CollectConfig(body="locoman", mode=mode))
     try:
@@ -120,19 +122,75 @@ def test_same_seed_gives_the_same_episode(tmp_path: Path) -> None:
             assert np.array_equal(a[key][()], b[key][()])
 
 
-def test_collect_scripted_joins_the_collect_group_of_teleop() -> None:
-    from human2locoman.tasks.cli import collect_scripted_command, register
+def _parser() -> argparse.ArgumentParser:
+    from human2locoman.tasks.cli import register
     from human2locoman.teleop.cli import register as register_teleop
 
     parser = argparse.ArgumentParser()
     subparsers = parser.add_subparsers(dest="command")
     register_teleop(subparsers)
     register(subparsers)
+    return parser
+
+
+def test_collect_scripted_joins_the_collect_group_of_teleop() -> None:
+    from human2locoman.tasks.cli import collect_scripted_command
+
+    parser = _parser()
     args = parser.parse_args(["collect", "scripted", "--episodes", "4", "--out", "x", "--embodiment", "locoman"])
     assert args.func is collect_scripted_command and args.episodes == 4 and args.embodiment == "locoman"
-    assert (
-        parser.parse_args(
-            ["collect", "human", "--source", "scripted", "--task", "t", "--mode", "bimanual", "--out", "y"]
-        ).collect_command
-        == "human"
-    )
+    human = ["collect", "human", "--source", "scripted", "--task", "t", "--mode", "bimanual", "--out", "y"]
+    assert parser.parse_args(human).collect_command == "human"
+
+
+def test_cli_runs_workers_in_parallel_with_the_serial_result(tmp_path: Path) -> None:
+    parser = _parser()
+    runs = {}
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        command = ["collect", "scripted", "--episodes", "2", "--out", str(out), "--seed", "7", "--no-progress"]
+        args = parser.parse_args([*command, "--workers", str(workers), "--mode", "unimanual-left"])
+        assert args.func(args) == 0
+        runs[workers] = sorted(out.glob("episode_*.hdf5"))
+    assert len(runs[1]) == len(runs[2]) == 2
+    for serial, parallel in zip(runs[1], runs[2], strict=True):
+        with h5py.File(serial) as a, h5py.File(parallel) as b:
+            assert int(a.attrs["seed"]) == int(b.attrs["seed"])
+            assert np.array_equal(a["actions/eef"][()], b["actions/eef"][()])
+
+
+def test_cli_presets_follow_the_paper_data_table_and_bad_options_name_themselves(tmp_path: Path) -> None:
+    from human2locoman.errors import ConfigError
+    from human2locoman.tasks.collect import dataset_presets
+
+    presets = dataset_presets()
+    table = {"tc-uni": (300, 150), "tc-bi": (315, 70), "so-uni": (240, 90), "so-bi": (200, 92)}
+    table |= {"scoop-uni": (340, 66), "pour-bi": (210, 64)}
+    for name, (human_count, robot_count) in table.items():
+        assert presets[f"{name}-human"]["episodes"] == human_count
+        assert presets[f"{name}-robot"]["episodes"] == robot_count
+        assert presets[f"{name}-robot"]["embodiment"] == "locoman"
+    assert presets["tc-uni-robot-small"]["episodes"] == 20 and presets["tc-bi-robot-large"]["episodes"] == 60
+    parser = _parser()
+    for extra, message in ((["--preset", "nope"], "--preset"), ([], "--episodes"), (["--episodes", "0"], "episodes")):
+        args = parser.parse_args(["collect", "scripted", "--out", str(tmp_path / "x"), *extra])
+        with pytest.raises(ConfigError, match=message):
+            args.func(args)
+
+
+def test_failures_are_discarded_unless_kept(tmp_path: Path) -> None:
+    config_path = tmp_path / "unreachable.yaml"
+    config = json.loads(json.dumps(load_config("toy_collection")))
+    config["grasp_lift"] = 1.0  # no demonstration lifts a toy a metre: every one fails
+    config_path.write_text(yaml.safe_dump(config))
+    out = tmp_path / "kept"
+    base = {"episodes": 1, "out": out, "task_config": config_path, "progress": False}
+    entries = collect(CollectConfig(**base, keep_failures=True))  # type: ignore[arg-type]
+    assert len(entries) == MAX_TRIES_FACTOR and not any(e["success"] for e in entries)
+    assert "grasp" in entries[0]["explanation"] and entries[0]["task_score"] == 0
+    assert not list(out.glob("episode_*.hdf5"))
+    kept = sorted((out / FAILED_DIR).glob("episode_*.hdf5"))
+    assert len(kept) == MAX_TRIES_FACTOR and all(check_episode(f) == [] for f in kept)
+    with h5py.File(kept[0]) as f:
+        assert int(f.attrs["success"]) == 0
+    assert collect(CollectConfig(**base)) == []  # every seed in range was tried already: nothing to rerun

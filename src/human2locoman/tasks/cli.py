@@ -9,6 +9,8 @@ from typing import Any
 
 LOG = logging.getLogger(__name__)
 MODES = ("unimanual-right", "unimanual-left", "bimanual")
+DEFAULTS: dict[str, Any] = {"task": "toy_collection", "mode": "unimanual-right", "embodiment": "human", "episodes": None}
+"""Used when neither the command line nor a ``--preset`` gives a value."""
 
 
 def register(subparsers: Any) -> None:
@@ -19,14 +21,17 @@ def register(subparsers: Any) -> None:
         collect.add_subparsers(dest="collect_command", metavar="KIND", required=True)
     kinds = next(a for a in collect._actions if isinstance(a, argparse._SubParsersAction))
     scripted = kinds.add_parser("scripted", help="generate demonstrations with a scripted XR operator")
-    scripted.add_argument("--task", default="toy_collection", help="task name (configs/tasks/<task>.yaml)")
-    scripted.add_argument("--task-config", type=Path, default=None, help="your own task YAML instead of the preset")
-    scripted.add_argument("--mode", choices=MODES, default="unimanual-right")
-    scripted.add_argument("--embodiment", choices=("human", "locoman"), default="human")
+    scripted.add_argument(
+        "--preset", default=None, help="a row of the paper's data table (configs/tasks/datasets.yaml)"
+    )
+    scripted.add_argument("--task", default=None, help="task name (configs/tasks/<task>.yaml); default toy_collection")
+    scripted.add_argument("--task-config", type=Path, default=None, help="your own task YAML instead of the bundled")
+    scripted.add_argument("--mode", choices=MODES, default=None, help="default unimanual-right")
+    scripted.add_argument("--embodiment", choices=("human", "locoman"), default=None, help="default human")
     scripted.add_argument(
         "--object-set", choices=("robot", "human", "ood"), default=None, help="default: by embodiment"
     )
-    scripted.add_argument("--episodes", type=int, required=True, help="successful demonstrations wanted in --out")
+    scripted.add_argument("--episodes", type=int, default=None, help="successful demonstrations wanted in --out")
     scripted.add_argument("--out", type=Path, required=True, help="episode directory (resumes; skips tried seeds)")
     scripted.add_argument("--workers", type=int, default=1, help="parallel processes")
     scripted.add_argument("--seed", type=int, default=0, help="first episode seed")
@@ -39,15 +44,25 @@ def register(subparsers: Any) -> None:
 
 
 def collect_scripted_command(args: argparse.Namespace) -> int:
-    from human2locoman.tasks.collect import CollectConfig, collect
+    from human2locoman.errors import ConfigError
+    from human2locoman.tasks.collect import CollectConfig, collect, dataset_presets
     from human2locoman.tasks.registry import load_config
 
-    load_config(args.task, args.task_config)
+    chosen: dict[str, Any] = dict(DEFAULTS)
+    if args.preset is not None:
+        presets = dataset_presets()
+        if args.preset not in presets:
+            raise ConfigError(f"--preset: unknown {args.preset!r} (known: {', '.join(sorted(presets))})")
+        chosen.update(presets[args.preset])
+    chosen.update({key: getattr(args, key) for key in DEFAULTS if getattr(args, key) is not None})
+    if chosen["episodes"] is None:
+        raise ConfigError("--episodes: required (or a --preset that sets it)")
+    load_config(chosen["task"], args.task_config)
     config = CollectConfig(
-        task=args.task,
-        body=args.embodiment,
-        mode=args.mode,
-        episodes=args.episodes,
+        task=chosen["task"],
+        body=chosen["embodiment"],
+        mode=chosen["mode"],
+        episodes=chosen["episodes"],
         out=args.out,
         seed=args.seed,
         workers=args.workers,

@@ -21,6 +21,7 @@ import shutil
 import tempfile
 from collections.abc import Generator
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,7 @@ from human2locoman.tasks.base import TaskResult
 
 LOG = logging.getLogger(__name__)
 LOG_FILE = "collect_log.jsonl"
+DATASETS_FILE = "datasets.yaml"
 FAILED_DIR = "failed"
 MAX_TRIES_FACTOR = 3
 """At most this many seeds per requested episode are tried before giving up."""
@@ -149,6 +151,15 @@ def _PlacedEnvRobot(env: Any, object_poses: dict[str, np.ndarray]) -> Any:
             return dict(observation)
 
     return PlacedEnvRobot(env)
+
+
+def dataset_presets() -> dict[str, dict[str, Any]]:
+    """The paper's data table as ``{name: {task, mode, embodiment, episodes}}`` (``configs/tasks/datasets.yaml``)."""
+    import yaml
+
+    text = resources.files("human2locoman.configs").joinpath("tasks", DATASETS_FILE).read_text()
+    presets: dict[str, dict[str, Any]] = yaml.safe_load(text)
+    return presets
 
 
 def tried_seeds(out: Path) -> dict[int, dict[str, Any]]:
