@@ -9,7 +9,12 @@ from typing import Any
 
 LOG = logging.getLogger(__name__)
 MODES = ("unimanual-right", "unimanual-left", "bimanual")
-DEFAULTS: dict[str, Any] = {"task": "toy_collection", "mode": "unimanual-right", "embodiment": "human", "episodes": None}
+DEFAULTS: dict[str, Any] = {
+    "task": "toy_collection",
+    "mode": "unimanual-right",
+    "embodiment": "human",
+    "episodes": None,
+}
 """Used when neither the command line nor a ``--preset`` gives a value."""
 
 
