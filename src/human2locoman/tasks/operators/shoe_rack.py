@@ -24,9 +24,9 @@ from human2locoman.tasks.shoe_rack import ShoeRack, body_yaw
 
 STANDOFF_M = 0.035
 """How far in front of the contact point a tap starts and ends."""
-PUSHER_OFFSET_M = (0.032, 0.0, 0.0)
-"""Where the hand touches a shoe (the closed index pad, the human's colliding fingertip) from the pinch
-point that the paths steer, at the rig's working pitch; measured on the bundled human model."""
+FRONT_REACH_M = 0.032
+"""How far ahead of the pinch point (that the paths steer) a forward tap acts: the closed index pad (the
+human's colliding fingertip) plus the shoe's slide after contact; calibrated on the bundled human model."""
 TAP_GAIN = 0.7
 """Fraction of the remaining error a tap corrects (the rest is left to the next tap, never overshooting)."""
 CORNER_FRACTION = 0.7
@@ -35,8 +35,12 @@ SIDE_REACH_M = 0.006
 """The fingertips' reach beside the pinch point when tapping sideways."""
 SIDE_EXTRA_M = 0.004
 """A side tap goes this much beyond the geometric correction (the shoe's friction takes it)."""
+HOVER_M = 0.04
+"""Between taps the fingertips pass this high over the shoe's top."""
 FRONT_CLEARANCE_M = 0.12
 """Before a shoe's first tap the hand backs out to this far in front of the rack, then moves over to it."""
+MAX_PUSH_M = 0.04
+"""The longest single forward tap (a long shove slides the shoe past its line)."""
 MAX_TAPS = 6
 TAP_S = 2.8
 """Time budget per tap (s, at speed 1) for the episode's duration."""
@@ -61,7 +65,6 @@ class TappingOperator(PathOperator):
         self.to_unified = geometry.pose_inverse(env.agent.unified_frame)
         self.taps = 0
         self._last_shoe: Item | None = None
-        self.pusher = np.asarray(PUSHER_OFFSET_M)
         super().__init__(rig, {hand: HandPath().add(0.0, rig.rest(hand), False)}, {hand: style})
         self.duration_s = (1.5 + len(jobs) * MAX_TAPS * TAP_S) / style.speed
 
@@ -89,14 +92,18 @@ class TappingOperator(PathOperator):
         contact, direction, push, reach = tap
         along = np.array([*direction, 0.0])
         start = contact - (reach + STANDOFF_M) * along
-        above = start + np.array([0.0, 0.0, 0.04])
+        above = start + np.array([0.0, 0.0, job.shoe.size[2] + HOVER_M])
         if len(path.positions) == 1 or job.shoe != self._last_shoe:
             here = geometry.transform_points(self.env.agent.unified_frame, path.positions[-1][None])[0]
             clear_x = self.task.rack.front_x - FRONT_CLEARANCE_M
-            path.add(self._seconds(0.5), self._unified([min(here[0], clear_x), here[1], here[2]]), False)
-            path.add(self._seconds(0.7), self._unified([clear_x, start[1], above[2]]), False)
+            path.add(self._seconds(0.5), self._unified(np.array([min(here[0], clear_x), here[1], here[2]])), False)
+            path.add(self._seconds(0.7), self._unified(np.array([clear_x, start[1], above[2]])), False)
         else:
-            path.add(self._seconds(0.3), path.positions[-1] + self._unified_offset([0.0, 0.0, 0.04]), False)
+            path.add(
+                self._seconds(0.3),
+                path.positions[-1] + self._unified_offset([0.0, 0.0, job.shoe.size[2] + HOVER_M]),
+                False,
+            )
         self._last_shoe = job.shoe
         path.add(self._seconds(0.4), self._unified(above), False)
         path.add(self._seconds(0.3), self._unified(start), False).hold(self.styles[self.hand].pause_s * 0.5)
@@ -125,7 +132,7 @@ class TappingOperator(PathOperator):
         jitter = float(self.rng.uniform(-0.15, 0.15))
         if out > 0.5 * alignment.distance:
             local, direction = np.array([-hx, jitter * hy]), np.array([1.0, 0.0])
-            push, reach = TAP_GAIN * out, PUSHER_OFFSET_M[0]
+            push, reach = min(TAP_GAIN * out, MAX_PUSH_M), FRONT_REACH_M
         elif abs(turn) > 0.5 * alignment.yaw:
             side = float(np.sign(turn))
             local = np.array([-(CORNER_FRACTION + 0.2 * jitter) * hx, -side * hy])
