@@ -20,7 +20,7 @@ import os
 import shutil
 import tempfile
 from collections.abc import Generator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -29,6 +29,7 @@ import numpy as np
 
 from human2locoman.errors import ConfigError
 from human2locoman.tasks.base import TaskResult
+from human2locoman.teleop.robots import EnvRobot
 
 LOG = logging.getLogger(__name__)
 LOG_FILE = "collect_log.jsonl"
@@ -80,7 +81,6 @@ class EpisodeOutcome:
     result: TaskResult
     steps: int
     path: Path | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 class Demonstrator:
@@ -129,7 +129,7 @@ class Demonstrator:
         result = monitor.result()
         path = None
         if recorder is not None:
-            recorder.metadata.update({"success": int(result.success), "task_score": result.score, "seed": seed})
+            recorder.metadata.update({"success": int(result.success), "task_score": result.score})
             if result.success or self.config.keep_failures:
                 path = recorder.save()
             else:
@@ -140,17 +140,17 @@ class Demonstrator:
         self.env.close()
 
 
-def _PlacedEnvRobot(env: Any, object_poses: dict[str, np.ndarray]) -> Any:
+class _PlacedEnvRobot(EnvRobot):
     """An ``EnvRobot`` whose reset places the episode's objects (``EnvRobot.reset`` passes no options)."""
-    from human2locoman.teleop.robots import EnvRobot
 
-    class PlacedEnvRobot(EnvRobot):
-        def reset(self, seed: int) -> dict[str, Any]:
-            observation, _ = self.env.reset(seed=seed, options={"object_poses": object_poses})
-            self._accepted = self.default_command()
-            return dict(observation)
+    def __init__(self, env: Any, object_poses: dict[str, np.ndarray]) -> None:
+        super().__init__(env)
+        self.object_poses = object_poses
 
-    return PlacedEnvRobot(env)
+    def reset(self, seed: int) -> dict[str, Any]:
+        observation, _ = self.env.reset(seed=seed, options={"object_poses": self.object_poses})
+        self._accepted = self.default_command()
+        return dict(observation)
 
 
 def dataset_presets() -> dict[str, dict[str, Any]]:

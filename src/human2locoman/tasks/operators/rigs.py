@@ -23,7 +23,7 @@ from human2locoman import geometry
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.teleop.mapping import MappingConfig
 from human2locoman.teleop.sources.scripted import ScriptedOperator
-from human2locoman.teleop.xr import HANDS, Hand
+from human2locoman.teleop.xr import HANDS
 
 ROBOT_HEAD = (0.0, 0.0, 1.6)
 ROBOT_WRISTS = {"right": (0.35, -0.2, 1.25), "left": (0.35, 0.2, 1.25)}
@@ -47,7 +47,7 @@ class Rig(Protocol):
 
     def head(self, t: float) -> np.ndarray: ...
 
-    def grasp_target(self, hand: Hand, centre: np.ndarray, width: float) -> np.ndarray:
+    def grasp_target(self, hand: str, centre: np.ndarray, width: float) -> np.ndarray:
         """``(3,)`` grasp point that holds an object at ``centre`` that is ``width`` m across the pinch."""
         ...
 
@@ -55,11 +55,21 @@ class Rig(Protocol):
         """``(3,)`` offset from the grasp point where the hand first arrives, missing by ``error`` (m)."""
         ...
 
-    def rest(self, hand: Hand) -> np.ndarray: ...
+    def rest(self, hand: str) -> np.ndarray:
+        """``(3,)`` the hand's grasp point at reset."""
+        ...
 
-    def wrist(self, hand: Hand, grasp_point: np.ndarray, t: float) -> np.ndarray: ...
+    def wrist(self, hand: str, grasp_point: np.ndarray, t: float) -> np.ndarray:
+        """``(4, 4)`` the XR wrist pose that puts the hand's grasp point at ``grasp_point`` at time ``t``."""
+        ...
 
-    def pinch(self, grip_open: bool) -> float: ...
+    def idle(self, hand: str) -> np.ndarray:
+        """``(4, 4)`` the XR wrist pose of a hand that does not take part."""
+        ...
+
+    def pinch(self, grip_open: bool) -> float:
+        """Thumb-index distance (m) of an open or a closed grip."""
+        ...
 
 
 def pinch_for_angle(config: MappingConfig, angle: float) -> float:
@@ -89,36 +99,38 @@ class HumanRig:
         self, env: Any, pinches: Mapping[str, tuple[float, float]], mapping: MappingConfig | None = None
     ) -> None:
         self.mapping = mapping or MappingConfig()
-        self._yaws = {hand: pinches[hand][0] if hand in pinches else 0.0 for hand in HANDS}
+        self._yaws: dict[str, float] = {hand: pinches[hand][0] if hand in pinches else 0.0 for hand in HANDS}
         self._reset = env.default_command()
         self._head = geometry.xyzrpy_to_pose(self._reset[0:6])
-        self._wrists = {
+        self._wrists: dict[str, np.ndarray] = {
             hand: geometry.xyzrpy_to_pose(self._reset[6 + 6 * i : 12 + 6 * i]) for i, hand in enumerate(HANDS)
         }
-        self._offsets = {hand: env.agent.pinch_point(hand, pinches.get(hand, (0.0, 0.03))[1]) for hand in HANDS}
+        self._offsets: dict[str, np.ndarray] = {
+            hand: env.agent.pinch_point(hand, pinches.get(hand, (0.0, 0.03))[1]) for hand in HANDS
+        }
 
     def head(self, t: float) -> np.ndarray:
         return self._head
 
-    def grasp_target(self, hand: Hand, centre: np.ndarray, width: float) -> np.ndarray:
+    def grasp_target(self, hand: str, centre: np.ndarray, width: float) -> np.ndarray:
         return np.asarray(centre) + np.array([0.0, 0.0, self.grasp_above_centre_m])
 
     def approach(self, hover_m: float, error: tuple[float, float]) -> np.ndarray:
         """From above (x and y missed)."""
         return np.array([error[0], error[1], hover_m])
 
-    def rest(self, hand: Hand) -> np.ndarray:
+    def rest(self, hand: str) -> np.ndarray:
         wrist = self._wrists[hand]
         return wrist[:3, :3] @ self._offsets[hand] + wrist[:3, 3]
 
-    def wrist(self, hand: Hand, grasp_point: np.ndarray, t: float) -> np.ndarray:
+    def wrist(self, hand: str, grasp_point: np.ndarray, t: float) -> np.ndarray:
         turn = min(1.0, t / TURN_S)
         rest = self._wrists[hand][:3, :3]
         pitch = geometry.rot_y(turn * (self.grasp_pitch - geometry.matrix_to_rpy(rest)[1]))
         rotation = geometry.rot_z(turn * self._yaws[hand]) @ rest @ pitch
         return geometry.make_pose(rotation, grasp_point - rotation @ self._offsets[hand])
 
-    def idle(self, hand: Hand) -> np.ndarray:
+    def idle(self, hand: str) -> np.ndarray:
         return self._wrists[hand]
 
     def pinch(self, grip_open: bool) -> float:
@@ -163,7 +175,7 @@ class RobotRig:
     def head(self, t: float) -> np.ndarray:
         return self._head
 
-    def grasp_target(self, hand: Hand, centre: np.ndarray, width: float) -> np.ndarray:
+    def grasp_target(self, hand: str, centre: np.ndarray, width: float) -> np.ndarray:
         """The object's side just clear of the fixed pad, so the closing jaw presses it against the pad."""
         side = 1.0 if hand == "right" else -1.0
         lateral = side * (width / 2.0 + self.pad_clearance_m - self.pad_offset_m)
@@ -175,15 +187,15 @@ class RobotRig:
             return np.array([error[0], error[1], hover_m])
         return np.array([-hover_m, error[0], abs(error[1])])
 
-    def rest(self, hand: Hand) -> np.ndarray:
+    def rest(self, hand: str) -> np.ndarray:
         i = HANDS.index(hand)
         return np.asarray(self._p0[6 + 6 * i : 9 + 6 * i], dtype=np.float64).copy()
 
-    def wrist(self, hand: Hand, grasp_point: np.ndarray, t: float) -> np.ndarray:
+    def wrist(self, hand: str, grasp_point: np.ndarray, t: float) -> np.ndarray:
         displacement = (np.asarray(grasp_point) - self.rest(hand)) / self.mapping.eef_translation_scale
         return geometry.make_pose(np.eye(3), np.asarray(ROBOT_WRISTS[hand]) + displacement)
 
-    def idle(self, hand: Hand) -> np.ndarray:
+    def idle(self, hand: str) -> np.ndarray:
         return geometry.make_pose(np.eye(3), ROBOT_WRISTS[hand])
 
     def pinch(self, grip_open: bool) -> float:
@@ -195,7 +207,7 @@ class PathOperator(ScriptedOperator):
     """XR frames of hands following ``paths`` (grasp points, unified frame) through ``rig``; hands without a
     path stay at their idle pose, open. ``duration_s``: when the demonstration ends."""
 
-    def __init__(self, rig: Any, paths: Mapping[str, HandPath], styles: Mapping[str, Style], tail_s: float = 0.3):
+    def __init__(self, rig: Rig, paths: Mapping[str, HandPath], styles: Mapping[str, Style], tail_s: float = 0.3):
         super().__init__()
         self.rig = rig
         self.paths = dict(paths)
@@ -205,12 +217,12 @@ class PathOperator(ScriptedOperator):
     def head_pose(self, t: float) -> np.ndarray:
         return np.asarray(self.rig.head(t))
 
-    def wrist_pose(self, hand: Hand, t: float) -> np.ndarray:
+    def wrist_pose(self, hand: str, t: float) -> np.ndarray:
         if hand not in self.paths:
             return np.asarray(self.rig.idle(hand))
         position, _ = self.paths[hand].at(t)
         return np.asarray(self.rig.wrist(hand, position + self.styles[hand].tremor(t), t))
 
-    def pinch_distance(self, hand: Hand, t: float) -> float:
+    def pinch_distance(self, hand: str, t: float) -> float:
         grip_open = self.paths[hand].at(t)[1] if hand in self.paths else True
         return float(self.rig.pinch(grip_open))

@@ -15,7 +15,7 @@ import numpy as np
 from human2locoman import geometry
 from human2locoman.tasks.base import EpisodePlan, Item
 from human2locoman.tasks.operators.motion import HandPath, Style
-from human2locoman.tasks.operators.rigs import HumanRig, PathOperator, RobotRig
+from human2locoman.tasks.operators.rigs import HumanRig, PathOperator, Rig, RobotRig
 from human2locoman.tasks.toy_collection import ToyCollection
 
 CARRY_ARC_M = 0.03
@@ -29,7 +29,7 @@ def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: Any) ->
     if env.config.embodiment == "human":
         pinches = {hand: _pinch(toy, yaws[hand]) for hand, toy in plan.targets.items()}
         widths = {hand: width for hand, (_, width) in pinches.items()}
-        rig: Any = HumanRig(env, pinches)
+        rig: Rig = HumanRig(env, pinches)
     else:
         widths = {hand: _width_across_y(toy, yaws[hand]) for hand, toy in plan.targets.items()}
         rig = RobotRig(env)
@@ -61,7 +61,7 @@ def _drop_point(task: ToyCollection, hand: str) -> np.ndarray:
 
 
 def _pick_and_place(
-    rig: Any,
+    rig: Rig,
     hand: str,
     grasp: np.ndarray,
     half_height: float,
