@@ -28,7 +28,8 @@ PARK_SPACING = 0.3
 PLACEMENT_TRIES = 200
 
 
-def _floats(value: Any, count: int, where: str) -> tuple[float, ...]:
+def config_floats(value: Any, count: int, where: str) -> tuple[float, ...]:
+    """``count`` finite numbers from a config value, or a ConfigError naming ``where``."""
     try:
         out = tuple(float(v) for v in value)
     except (TypeError, ValueError):
@@ -57,8 +58,8 @@ class Area:
     @classmethod
     def from_dict(cls, raw: dict[str, Any], where: str) -> Area:
         return cls(
-            center=_floats(raw.get("center"), 2, f"{where}.center"),  # type: ignore[arg-type]
-            half=_floats(raw.get("half"), 2, f"{where}.half"),  # type: ignore[arg-type]
+            center=config_floats(raw.get("center"), 2, f"{where}.center"),  # type: ignore[arg-type]
+            half=config_floats(raw.get("half"), 2, f"{where}.half"),  # type: ignore[arg-type]
             z=float(raw.get("z", 0.0)),
             centres=bool(raw.get("centres", False)),
         )
@@ -101,7 +102,7 @@ class Item:
                 name=str(raw["name"]),
                 shape=str(raw["shape"]),
                 size=tuple(float(s) for s in raw["size"]),
-                rgba=_floats(raw.get("rgba", (0.8, 0.3, 0.2, 1.0)), 4, f"{where}.rgba"),  # type: ignore[arg-type]
+                rgba=config_floats(raw.get("rgba", (0.8, 0.3, 0.2, 1.0)), 4, f"{where}.rgba"),  # type: ignore[arg-type]
                 mass=float(raw.get("mass", 0.05)),
                 friction=float(raw.get("friction", 1.5)),
             )
@@ -153,10 +154,10 @@ def fixture_from_dict(raw: dict[str, Any], where: str) -> ObjectSpec:
         return ObjectSpec(
             name=str(raw["name"]),
             shape=shape,  # type: ignore[arg-type]
-            size=_floats(raw["size"], SIZE_COUNT.get(shape, 0), f"{where}.size"),
-            pos=_floats(raw["pos"], 3, f"{where}.pos"),  # type: ignore[arg-type]
-            rpy=_floats(raw.get("rpy", (0, 0, 0)), 3, f"{where}.rpy"),  # type: ignore[arg-type]
-            rgba=_floats(raw.get("rgba", (0.6, 0.6, 0.6, 1.0)), 4, f"{where}.rgba"),  # type: ignore[arg-type]
+            size=config_floats(raw["size"], SIZE_COUNT.get(shape, 0), f"{where}.size"),
+            pos=config_floats(raw["pos"], 3, f"{where}.pos"),  # type: ignore[arg-type]
+            rpy=config_floats(raw.get("rpy", (0, 0, 0)), 3, f"{where}.rpy"),  # type: ignore[arg-type]
+            rgba=config_floats(raw.get("rgba", (0.6, 0.6, 0.6, 1.0)), 4, f"{where}.rgba"),  # type: ignore[arg-type]
             fixed=True,
             friction=float(raw.get("friction", 1.0)),
         )

@@ -9,7 +9,7 @@ toys each is a part that may happen at its own time.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -22,6 +22,7 @@ from human2locoman.tasks.base import (
     Item,
     Task,
     body_position,
+    config_floats,
     fixture_from_dict,
     grasp_point,
     park_pose,
@@ -109,8 +110,11 @@ class ToyCollection(Task):
         self.hands = HANDS if mode == "bimanual" else (mode.removeprefix("unimanual-"),)
         if len(self.toys) < len(self.hands):
             raise ConfigError(f"toy_collection: sets.{object_set} needs at least {len(self.hands)} toys")
-        self.grasp_lift = float(config.get("grasp_lift", 0.03))
-        self.grasp_distance = float(config.get("grasp_distance", 0.06))
+        self.grasp_lift, self.grasp_distance = config_floats(
+            (config.get("grasp_lift", 0.03), config.get("grasp_distance", 0.06)), 2, "grasp_lift, grasp_distance"
+        )
+        if self.grasp_lift <= 0 or self.grasp_distance <= 0:
+            raise ConfigError(f"toy_collection: grasp_lift and grasp_distance must be positive, got {self.grasp_lift}")
         self.layout = self._layout(config, body, mode)
 
     @staticmethod
@@ -134,7 +138,7 @@ class ToyCollection(Task):
         fixtures = tuple(fixture_from_dict(raw, f"{at}[{raw.get('name', '?')}]") for at, raw in entries)
         if mode == "unimanual-left":
             fixtures = tuple(_mirrored(f) for f in fixtures)
-        lo, hi = (float(v) for v in scene[key].get("yaw", (-np.pi / 2, np.pi / 2)))
+        lo, hi = config_floats(scene[key].get("yaw", (-np.pi / 2, np.pi / 2)), 2, f"{where}.yaw")
         if not lo <= hi:
             raise ConfigError(f"{where}.yaw: needs [low, high] with low <= high, got {[lo, hi]}")
         if mode == "unimanual-left":
@@ -179,6 +183,7 @@ class ToyCollection(Task):
 
 
 def _mirrored(spec: ObjectSpec) -> ObjectSpec:
+    """``spec`` reflected across the xz plane (right <-> left)."""
     x, y, z = spec.pos
     r, p, yaw = spec.rpy
-    return ObjectSpec(spec.name, spec.shape, spec.size, (x, -y, z), (-r, p, -yaw), spec.mass, spec.rgba, True)
+    return replace(spec, pos=(x, -y, z), rpy=(-r, p, -yaw))
