@@ -31,11 +31,11 @@ scenes:
       rack: {front_x: 0.5, half_width: 0.3, depth: 0.28, levels: [0.75, 1.1, 1.4]}
       high: 1
       low: 0
-      y: [-0.28, 0.02]
+      y: [-0.24, 0.04]  # leaves the hand room beside a shoe, inside the side panels
     bimanual:
       rack: {front_x: 0.5, half_width: 0.3, depth: 0.28, levels: [0.75, 1.1, 1.4]}
       level: 1
-      y: [-0.25, 0.25]
+      y: [-0.23, 0.23]
   locoman:
     unimanual:  # a low rack: the robot reaches the levels by torso articulation
       rack: {front_x: 0.56, half_width: 0.24, depth: 0.22, levels: [0.04, 0.19, 0.34]}
