@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from human2locoman.errors import ConfigError
-from human2locoman.tasks.base import Area, SubstepMonitor, sample_positions
+from human2locoman.tasks.base import Area, SubstepMonitor, body_position, sample_positions
 from human2locoman.tasks.registry import load_config, make_task
 from human2locoman.tasks.toy_collection import ToyCollection
 
@@ -106,3 +106,24 @@ def test_bad_task_configs_name_what_is_wrong(tmp_path) -> None:
         load_config("toy_collection", bad)
     with pytest.raises(ConfigError, match="cannot read"):
         load_config("toy_collection", tmp_path / "missing.yaml")
+
+
+@pytest.mark.parametrize(("body", "mode"), CASES)
+def test_placed_toys_rest_where_they_were_put_while_the_embodiment_holds_still(body: str, mode: str) -> None:
+    from human2locoman.sim.cameras import RenderConfig
+    from human2locoman.sim.env import EnvConfig, H2LEnv
+
+    task = make_task("toy_collection", body, mode)
+    tiny = RenderConfig(main=(8, 16), wrist=(8, 8), third_person=(8, 8))
+    env = H2LEnv(EnvConfig.quick(body, mode, objects=task.objects(), render=tiny), render_mode=None)  # type: ignore[arg-type]
+    try:
+        for seed in (0, 1):
+            plan = task.sample_episode(seed)
+            env.reset(seed=seed, options={"object_poses": plan.object_poses})
+            for _ in range(10):
+                env.step(env.default_command())
+            for toy in plan.targets.values():
+                placed = plan.object_poses[toy.name]
+                assert np.linalg.norm(body_position(env, toy.name) - placed[:3]) < 0.01, (seed, toy.name)
+    finally:
+        env.close()
