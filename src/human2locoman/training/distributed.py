@@ -75,11 +75,16 @@ def rank_slice(items: Sequence[T], context: DistContext) -> list[T]:
 
 
 def wrap_model(model: nn.Module, context: DistContext, device: torch.device) -> nn.Module:
-    """``DistributedDataParallel(model)`` in a multi-process job, else ``model`` unchanged."""
+    """``DistributedDataParallel(model)`` in a multi-process job, else ``model`` unchanged.
+
+    A batch of one embodiment leaves the other embodiments' tokenizers and detokenizers without gradients,
+    so DDP must look for unused parameters exactly when the model serves several embodiments.
+    """
     if not context.enabled:
         return model
     device_ids = [device.index] if device.type == "cuda" else None
-    return DistributedDataParallel(model, device_ids=device_ids, find_unused_parameters=True)
+    several = len(getattr(model, "embodiment_names", ())) != 1
+    return DistributedDataParallel(model, device_ids=device_ids, find_unused_parameters=several)
 
 
 def unwrap(model: nn.Module) -> nn.Module:

@@ -261,6 +261,7 @@ class Trainer:
             collate_fn=loaders.train.collate_fn,
             num_workers=self.config.num_workers,
             worker_init_fn=loaders.train.worker_init_fn,
+            multiprocessing_context=loaders.train.multiprocessing_context,
             generator=torch.Generator().manual_seed(self.config.seed + start_step),
         )
         return iter(loader)
