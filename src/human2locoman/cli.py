@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "human2locoman.tasks.cli",
     "human2locoman.deploy.cli",
     "human2locoman.evaluation.cli",
+    "human2locoman.experiment.cli",
     "human2locoman.demo",
 )
 
