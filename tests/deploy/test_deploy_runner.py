@@ -221,23 +221,25 @@ def test_a_slow_policy_spans_several_control_ticks_in_a_run() -> None:
             super().__init__(horizon=20)
             self.spans: list[int] = []
             self.runner: PolicyRunner | None = None
+            self.stopped = threading.Event()
 
         def predict_chunk(self, observation: Mapping) -> dict[str, np.ndarray]:
             assert self.runner is not None
             start = self.runner.step
-            deadline = threading.Event()
-            while self.runner.step < start + 3 and not deadline.wait(0.002):
+            while self.runner.step < start + 3 and not self.stopped.wait(0.002):
                 pass
-            self.spans.append(self.runner.step - start)
+            if not self.stopped.is_set():
+                self.spans.append(self.runner.step - start)
             return super().predict_chunk(observation)
 
     policy = TickCounting()
     runner = make_runner(policy, fps=200.0, replan_every=10, background=True)
     policy.runner = runner
     stats = runner.run(40)
+    policy.stopped.set()
     runner.close()
     assert stats.ticks == 40 and len(stats.tick_times) == 40
-    assert policy.spans and min(policy.spans) >= 3
+    assert len(policy.spans) >= 2 and min(policy.spans) >= 3
     assert stats.chunks >= 2
 
 
