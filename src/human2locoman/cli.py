@@ -27,6 +27,9 @@ COMMAND_MODULES = (
     "human2locoman.demo",
 )
 
+QUIET_LOGGERS = ("OpenGL", "matplotlib", "PIL")
+"""Libraries that log routine details at INFO; only their warnings reach the user."""
+
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="h2l", description="Human2LocoMan: collect, train, deploy, evaluate.")
@@ -49,6 +52,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s")
+    for chatty in QUIET_LOGGERS:
+        logging.getLogger(chatty).setLevel(logging.WARNING)
     try:
         return int(args.func(args) or 0)
     except UserError as exc:
