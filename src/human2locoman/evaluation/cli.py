@@ -41,7 +41,6 @@ def register(subparsers: Any) -> None:
 
 def run_eval(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
-    logging.getLogger("OpenGL").setLevel(logging.WARNING)  # PyOpenGL logs its missing accelerator at INFO
     from human2locoman.evaluation.evaluate import EvalConfig, evaluate, label_checkpoints
     from human2locoman.evaluation.report import write_report
     from human2locoman.evaluation.rollout import RolloutConfig

@@ -48,7 +48,6 @@ def view_command(args: argparse.Namespace) -> int:
         raise ConfigError(f"--seconds must be positive, got {args.seconds}")
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         raise ConfigError(f"--out {args.out}: exists and is not a directory")
-    logging.getLogger("OpenGL").setLevel(logging.WARNING)  # PyOpenGL logs its optional accelerator at INFO
     from human2locoman.sim.env import EnvConfig, H2LEnv
 
     make = EnvConfig.full if args.preset == "full" else EnvConfig.quick
