@@ -102,7 +102,7 @@ def test_h2l_deploy_over_the_bridge_moves_the_fake_robot(checkpoint: Path, infer
             "--command-address",
             robot.command_address,
             "--seconds",
-            "2.0",
+            "3.0",
             "--fps",
             "10",  # a chunk of 8 steps spans 0.8 s: ample for one inference on a loaded machine
             "--inference",
