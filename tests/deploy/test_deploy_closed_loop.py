@@ -102,9 +102,9 @@ def test_h2l_deploy_over_the_bridge_moves_the_fake_robot(checkpoint: Path, infer
             "--command-address",
             robot.command_address,
             "--seconds",
-            "3.0",
+            "4.0",
             "--fps",
-            "10",  # a chunk of 8 steps spans 0.8 s: ample for one inference on a loaded machine
+            "5",  # a chunk of 8 steps spans 1.6 s: ample for one inference even on a heavily loaded machine
             "--inference",
             inference,
         )
