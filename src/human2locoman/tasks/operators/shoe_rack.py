@@ -34,7 +34,8 @@ CORNER_FRACTION = 0.7
 SIDE_REACH_M = 0.006
 """The fingertips' reach beside the pinch point when tapping sideways."""
 SIDE_EXTRA_M = 0.004
-"""A side tap goes this much beyond the geometric correction (the shoe's friction takes it)."""
+"""A side tap goes this much beyond the geometric correction (the shoe's friction takes it), and this much
+more after each side tap that hardly turned the shoe."""
 HOVER_M = 0.04
 """Between taps the fingertips pass this high over the shoe's top."""
 FRONT_CLEARANCE_M = 0.12
@@ -65,6 +66,8 @@ class TappingOperator(PathOperator):
         self.to_unified = geometry.pose_inverse(env.agent.unified_frame)
         self.taps = 0
         self._last_shoe: Item | None = None
+        self._last_turn: float | None = None
+        self._side_extra = SIDE_EXTRA_M
         super().__init__(rig, {hand: HandPath().add(0.0, rig.rest(hand), False)}, {hand: style})
         self.duration_s = (1.5 + len(jobs) * MAX_TAPS * TAP_S) / style.speed
 
@@ -85,6 +88,7 @@ class TappingOperator(PathOperator):
         tap = self._next_tap(job)
         if tap is None or self.taps >= MAX_TAPS * (len(self.jobs) + 1):
             self.jobs.pop(0)
+            self._last_turn, self._side_extra = None, SIDE_EXTRA_M
             if not self.jobs:
                 up = path.positions[-1] + self._unified_offset([0.0, 0.0, 0.04])
                 path.add(self._seconds(0.4), up, False).add(self._seconds(0.8), self.rig.rest(self.hand), False)
@@ -137,7 +141,10 @@ class TappingOperator(PathOperator):
             side = float(np.sign(turn))
             local = np.array([-(CORNER_FRACTION + 0.2 * jitter) * hx, -side * hy])
             direction = rotation @ np.array([0.0, side])
-            push, reach = -local[0] * abs(np.sin(turn)) + SIDE_EXTRA_M, SIDE_REACH_M
+            if self._last_turn is not None and abs(turn) > 0.8 * abs(self._last_turn):
+                self._side_extra += SIDE_EXTRA_M  # the last tap hardly turned it: tap harder
+            self._last_turn = turn
+            push, reach = -local[0] * abs(np.sin(turn)) + self._side_extra, SIDE_REACH_M
         else:
             return None
         toe = rotation @ local
