@@ -25,18 +25,25 @@ REPEATS = 3
 RATE_SEEDS = 20
 
 
-def frames_per_second(body: str, workers: int) -> tuple[float, float]:
-    """Median frames/s and s/trajectory over ``REPEATS`` runs of ``EPISODES`` demonstrations."""
-    rates, per_episode = [], []
+def frames_per_second(body: str, workers: int) -> tuple[float, float, float | None]:
+    """Medians over ``REPEATS`` runs of ``EPISODES`` demonstrations: frames per wall second, wall seconds per
+    trajectory, and (one process only: the CPU time is this process's) frames per CPU second."""
+    rates, per_episode, per_cpu = [], [], []
     for _ in range(REPEATS):
         with tempfile.TemporaryDirectory() as out:
             config = CollectConfig(body=body, episodes=EPISODES, out=Path(out), workers=workers, progress=False)
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             entries = collect(config)
-            elapsed = time.perf_counter() - start
-        rates.append(sum(e["steps"] for e in entries) / elapsed)
+            elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu
+        frames = sum(e["steps"] for e in entries)
+        rates.append(frames / elapsed)
         per_episode.append(elapsed / sum(1 for e in entries if e["success"]))
-    return statistics.median(rates), statistics.median(per_episode)
+        per_cpu.append(frames / cpu)
+    return (
+        statistics.median(rates),
+        statistics.median(per_episode),
+        statistics.median(per_cpu) if workers == 1 else None,
+    )
 
 
 def success_rate(body: str, mode: str) -> float:
@@ -56,17 +63,22 @@ def main() -> None:
         f"TC-Uni right, quick resolution (JPEG), 30 Hz, {EPISODES} demonstrations per run, "
         f"median of {REPEATS} runs (process start-up and env build included).",
         "",
-        "| embodiment | workers | frames/s | s per trajectory | 300 trajectories |",
-        "|---|---|---|---|---|",
+        "| embodiment | workers | frames/s (wall) | frames/CPU-s | s per trajectory | 300 trajectories |",
+        "|---|---|---|---|---|---|",
     ]
-    for body, workers in (("human", 1), ("human", 2), ("locoman", 2)):
-        fps, seconds = frames_per_second(body, workers)
-        lines.append(f"| {body} | {workers} | {fps:.0f} | {seconds:.2f} | {300 * seconds / 60:.1f} min |")
+    for body, workers in (("human", 1), ("human", 2), ("locoman", 1), ("locoman", 2)):
+        fps, seconds, cpu = frames_per_second(body, workers)
+        per_cpu = "-" if cpu is None else f"{cpu:.0f}"
+        lines.append(f"| {body} | {workers} | {fps:.0f} | {per_cpu} | {seconds:.2f} | {300 * seconds / 60:.1f} min |")
     lines += ["", f"Operator success on {RATE_SEEDS} in-distribution seeds (0..{RATE_SEEDS - 1}):", ""]
     lines += ["| embodiment | unimanual-right | unimanual-left | bimanual |", "|---|---|---|---|"]
     for body in ("human", "locoman"):
         rates = [f"{100 * success_rate(body, mode):.0f}%" for mode in ("unimanual-right", "unimanual-left", "bimanual")]
         lines.append(f"| {body} | {' | '.join(rates)} |")
+    lines += [
+        "",
+        f"Load average at the end: {os.getloadavg()[0]:.1f} (the machine is shared; wall rates include waiting).",
+    ]
     sys.stdout.write("\n".join(lines) + "\n")
 
 

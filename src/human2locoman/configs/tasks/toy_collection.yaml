@@ -58,7 +58,7 @@ scenes:
     unimanual:  # on three legs: toys on a low platform ahead of the lifted gripper, basket on the ground beside it
       fixtures:
         - {name: platform, shape: box, size: [0.04, 0.045, 0.06], pos: [0.575, -0.075, 0.06], rgba: [0.35, 0.55, 0.75, 1]}
-      areas: [{center: [0.555, -0.07], half: [0.035, 0.04], z: 0.12}]
+      areas: [{center: [0.5565, -0.07], half: [0.0115, 0.02], z: 0.12, centres: true}]  # palm clears the back edge
       yaw: [1.32, 1.82]  # long side roughly toward the robot: the jaws (no wrist yaw) close across the narrow one
       basket: {center: [0.53, 0.03], half: [0.045, 0.04], z: 0.006, height: 0.06}
     bimanual:  # sitting up: a narrow stand inside each gripper (its palm passes behind), the basket between

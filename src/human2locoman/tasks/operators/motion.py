@@ -3,7 +3,7 @@
 A :class:`HandPath` is a list of keyframes ``(arrival time, grasp-point position (3,), grip open?)``;
 between keyframes the position is eased (smoothstep) and the grip switches at the start of the segment
 that changes it. :class:`Style` draws one episode's variability from a seed: overall speed, pauses, path
-height, reach errors that a later keyframe corrects, and a small hand tremor.
+height, the arc of carrying paths, reach errors that a later keyframe corrects, and a small hand tremor.
 """
 
 from __future__ import annotations
@@ -22,25 +22,34 @@ class Style:
     speed: float = 1.0
     pause_s: float = 0.2
     hover_m: float = 0.08
+    arc_m: float = 0.03
     reach_error_m: tuple[float, float] = (0.0, 0.0)
     tremor_m: float = 0.0
     tremor_hz: tuple[float, float, float] = (1.3, 1.7, 2.1)
     phase: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        if not (self.speed > 0 and self.pause_s >= 0 and self.hover_m > 0 and self.tremor_m >= 0):
-            raise ConfigError(f"operator style needs speed > 0, pause >= 0, hover > 0, tremor >= 0, got {self}")
+        if not (self.speed > 0 and self.pause_s >= 0 and self.hover_m > 0 and self.tremor_m >= 0 and self.arc_m >= 0):
+            raise ConfigError(f"operator style needs speed > 0, pause, arc, tremor >= 0, hover > 0, got {self}")
 
     @classmethod
-    def draw(cls, rng: np.random.Generator, hover: tuple[float, float], max_error_m: float) -> Style:
-        """A random style: speed 0.8 .. 1.25, pauses 0.1 .. 0.4 s, hover height in ``hover`` (m), a reach
-        error up to ``max_error_m`` in the plane, tremor up to 1.5 mm."""
+    def draw(
+        cls,
+        rng: np.random.Generator,
+        hover: tuple[float, float],
+        max_error_m: float,
+        arc: tuple[float, float] = (0.03, 0.03),
+    ) -> Style:
+        """A random style: speed 0.8 .. 1.25, pauses 0.1 .. 0.4 s, hover height in ``hover`` (m), how high the
+        carrying path arches in ``arc`` (m), a reach error up to ``max_error_m`` in the plane, tremor up to
+        1.5 mm."""
         angle = rng.uniform(0.0, 2.0 * np.pi)
         error = rng.uniform(0.3, 1.0) * max_error_m
         return cls(
             speed=float(rng.uniform(0.8, 1.25)),
             pause_s=float(rng.uniform(0.1, 0.4)),
             hover_m=float(rng.uniform(*hover)),
+            arc_m=float(rng.uniform(*arc)),
             reach_error_m=(float(error * np.cos(angle)), float(error * np.sin(angle))),
             tremor_m=float(rng.uniform(0.0, 0.0015)),
             tremor_hz=tuple(float(f) for f in rng.uniform(0.8, 2.5, 3)),  # type: ignore[arg-type]

@@ -34,10 +34,11 @@ TURN_S = 1.0
 
 
 class Rig(Protocol):
-    """Per embodiment: how far it hovers before a grasp (m, drawn per episode), lifts, clears the basket rim
-    and misses its first reach by."""
+    """Per embodiment: how far it hovers before a grasp and how high its carrying path arches (m, both drawn
+    per episode), how far it lifts, clears the basket rim and misses its first reach by."""
 
     hover: tuple[float, float]
+    carry_arc: tuple[float, float]
     lift_m: float
     drop_clearance_m: float
     reach_error_m: float
@@ -84,6 +85,7 @@ class HumanRig:
     ``width`` m wide there."""
 
     hover = (0.06, 0.1)
+    carry_arc = (0.01, 0.08)
     lift_m = 0.12
     drop_clearance_m = 0.06
     reach_error_m = 0.015
@@ -144,6 +146,7 @@ class RobotRig:
     comes in from behind, level with the object; sitting up (bimanual) it comes down from above."""
 
     hover = (0.045, 0.06)
+    carry_arc = (0.005, 0.03)
     lift_m = 0.045
     drop_clearance_m = 0.045
     reach_error_m = 0.005

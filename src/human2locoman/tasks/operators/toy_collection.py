@@ -18,9 +18,6 @@ from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import HumanRig, PathOperator, Rig, RobotRig
 from human2locoman.tasks.toy_collection import ToyCollection
 
-CARRY_ARC_M = 0.03
-"""Extra height at the middle of the carry, over the straight line."""
-
 
 def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: Any) -> PathOperator:
     """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
@@ -40,7 +37,7 @@ def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: Any) ->
     paths, styles, basket_free_s = {}, {}, 0.0
     for hand in hands:
         toy = plan.targets[hand]
-        style = Style.draw(rng, rig.hover, rig.reach_error_m)
+        style = Style.draw(rng, rig.hover, rig.reach_error_m, rig.carry_arc)
         grasp = rig.grasp_target(hand, env.object_pose(toy.name)[:3], widths[hand])
         drop = geometry.transform_points(to_unified, _drop_point(task, hand)[None])[0]
         path, clear_s = _pick_and_place(rig, hand, grasp, toy.half_height, drop, style, rng, basket_free_s)
@@ -81,7 +78,7 @@ def _pick_and_place(
     missed = grasp + rig.approach(style.hover_m, style.reach_error_m)
     lifted = grasp + rig.lift_m * up
     over_basket = drop + (rig.drop_clearance_m + half_height) * up
-    carry_mid = 0.5 * (lifted + over_basket) + CARRY_ARC_M * up
+    carry_mid = 0.5 * (lifted + over_basket) + style.arc_m * up
     rest = rig.rest(hand)
     path = HandPath().add(0.0, rest, rig.rest_grip_open)
     if rig.rise_first_m > 0:
