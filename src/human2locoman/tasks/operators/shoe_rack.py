@@ -1,11 +1,12 @@
 """The scripted shoe-rack demonstrator: taps shoes into line, looking at each shoe before every tap.
 
 Pushing is not open-loop repeatable (a shoe turns and slides as it is pushed), so the operator works
-like a person: it looks at the shoe, taps its protruding toe corner while the shoe is turned, then its toe
-centre while it sticks out, a little less than the error each time, until it is in line; then it moves on
-(unimanual: down to the lower level, the second shoe) and finally back to rest. Each tap comes in from in
-front of the rack with the pinch closed. Every episode draws a :class:`Style` (speed, pauses, tremor) and
-per-tap jitter from its seed; the simulation is deterministic, so the same seed gives the same episode.
+like a person: it looks at the shoe before each tap. While the shoe sticks out it pushes the toe's centre
+in by a little less than the error; while it is turned it taps the side of the toe; once it is in line the
+hand moves on (unimanual: backs out and down to the lower level, the second shoe) and finally back to
+rest. The pinch stays closed (the index and thumb pads are the human's colliding fingertips). Every
+episode draws a :class:`Style` (speed, pauses, tremor) and per-tap jitter from its seed; the simulation
+is deterministic, so the same seed gives the same episode.
 """
 
 from __future__ import annotations
@@ -42,9 +43,10 @@ FRONT_CLEARANCE_M = 0.12
 """Before a shoe's first tap the hand backs out to this far in front of the rack, then moves over to it."""
 MAX_PUSH_M = 0.04
 """The longest single forward tap (a long shove slides the shoe past its line)."""
-MAX_TAPS = 6
+TAPS_PER_SHOE = 6
 TAP_S = 2.8
-"""Time budget per tap (s, at speed 1) for the episode's duration."""
+"""The episode lasts ``TAPS_PER_SHOE`` taps of ``TAP_S`` (s, at speed 1) per shoe; a shoe still out of line
+then is a failed demonstration."""
 
 
 @dataclass(frozen=True)
@@ -64,12 +66,11 @@ class TappingOperator(PathOperator):
         self.env, self.task, self.hand, self.jobs = env, task, hand, list(jobs)
         self.rng = np.random.default_rng([seed, 0x5E0])
         self.to_unified = geometry.pose_inverse(env.agent.unified_frame)
-        self.taps = 0
         self._last_shoe: Item | None = None
         self._last_turn: float | None = None
         self._side_extra = SIDE_EXTRA_M
         super().__init__(rig, {hand: HandPath().add(0.0, rig.rest(hand), False)}, {hand: style})
-        self.duration_s = (1.5 + len(jobs) * MAX_TAPS * TAP_S) / style.speed
+        self.duration_s = (1.5 + len(jobs) * TAPS_PER_SHOE * TAP_S) / style.speed
 
     def wrist_pose(self, hand: Any, t: float) -> np.ndarray:
         path = self.paths.get(hand)
@@ -86,7 +87,7 @@ class TappingOperator(PathOperator):
     def _plan_next(self, path: HandPath) -> None:
         job = self.jobs[0]
         tap = self._next_tap(job)
-        if tap is None or self.taps >= MAX_TAPS * (len(self.jobs) + 1):
+        if tap is None:
             self.jobs.pop(0)
             self._last_turn, self._side_extra = None, SIDE_EXTRA_M
             if not self.jobs:
@@ -114,7 +115,6 @@ class TappingOperator(PathOperator):
         end = contact + (push - reach) * along
         path.add(self._seconds(0.9), self._unified(end), False).hold(0.15)
         path.add(self._seconds(0.3), self._unified(end - STANDOFF_M * along), False)
-        self.taps += 1
 
     def _unified_offset(self, offset: list[float]) -> np.ndarray:
         return np.asarray(self.to_unified[:3, :3] @ np.asarray(offset, dtype=np.float64))
