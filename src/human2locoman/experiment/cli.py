@@ -1,0 +1,51 @@
+"""``h2l experiment``: the paper's experiment (Table II) in the bundled simulation, resumable."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+from pathlib import Path
+from typing import Any
+
+from human2locoman.experiment.plan import MODES, PLANS
+
+LOG = logging.getLogger(__name__)
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "experiment",
+        help="reproduce the paper's experiment in simulation: data, HIT / MXT scratch / MXT pretrained, evaluation",
+        description="Collect scripted human and robot demonstrations, train every method on the smaller and larger "
+        "robot set, evaluate them in and out of distribution and write a Table II report with plots into --out. "
+        "A rerun skips the stages whose outputs exist.",
+    )
+    parser.add_argument("--task", default="toy_collection", help="task name (default: toy_collection)")
+    parser.add_argument("--mode", default="unimanual-right", choices=MODES, help="operation mode")
+    parser.add_argument("--preset", default="quick", choices=sorted(PLANS), help="experiment size (default: quick)")
+    parser.add_argument("--out", type=Path, default=None, help="output folder (default: runs/experiment-TASK-MODE)")
+    parser.add_argument("--ablation", action="store_true", help="also HPT and MXT-Agg, scratch and pretrained")
+    parser.add_argument("--seed", type=int, default=0, help="base seed of data, training and rollouts (default: 0)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    parser.set_defaults(func=run_command)
+
+
+def run_command(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    logging.getLogger("OpenGL").setLevel(logging.WARNING)
+    from human2locoman.experiment.plan import get_plan
+    from human2locoman.experiment.run import Experiment, run_experiment
+    from human2locoman.tasks.registry import load_config
+
+    load_config(args.task, None)  # an unknown task fails here, in one line
+    out = args.out or Path("runs") / f"experiment-{args.task}-{args.mode}"
+    experiment = Experiment(
+        get_plan(args.preset, ablation=args.ablation), args.task, args.mode, out, args.seed, not args.no_progress
+    )
+    report = run_experiment(experiment)
+    LOG.info("data:    %s", out / "data")
+    LOG.info("runs:    %s (checkpoints, TensorBoard logs)", out / "runs")
+    LOG.info("eval:    %s (rollouts, videos)", out / "eval")
+    LOG.info("report:  %s", report)
+    return 0

@@ -1,0 +1,155 @@
+"""Typed experiment presets: how much data, which methods, which training presets, how many rollouts.
+
+An experiment (the paper's Table II) trains every :class:`Method` on every robot-set size and evaluates
+each on in- and out-of-distribution objects. ``smoke`` runs in seconds (tests), ``demo`` is the smallest
+complete loop (``h2l demo``), ``quick`` fits a 2-core CPU in about an hour per task, ``full`` is the
+paper's sizes for a GPU.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any, Literal
+
+from human2locoman.errors import ConfigError
+
+Training = Literal["smoke", "quick", "full"]
+MODES = ("unimanual-right", "unimanual-left", "bimanual")
+
+
+@dataclass(frozen=True)
+class Method:
+    """One row group of the table: ``model`` (a policy registry name) from scratch or pretrained on human data."""
+
+    model: str
+    pretrained: bool = False
+
+    @property
+    def label(self) -> str:
+        names = {"mxt": "MXT", "hit": "HIT", "hpt": "HPT", "mxt_agg": "MXT-Agg"}
+        if self.model == "hit":
+            return "HIT"
+        return f"{names[self.model]}-{'Pretrained' if self.pretrained else 'Scratch'}"
+
+    @property
+    def key(self) -> str:
+        """A file-system name: ``hit``, ``mxt-scratch``, ``mxt-pretrained``, ..."""
+        return "hit" if self.model == "hit" else f"{self.model}-{'pretrained' if self.pretrained else 'scratch'}"
+
+
+MAIN_METHODS = (Method("hit"), Method("mxt"), Method("mxt", pretrained=True))
+ABLATION_METHODS = (
+    Method("hpt"),
+    Method("hpt", pretrained=True),
+    Method("mxt_agg"),
+    Method("mxt_agg", pretrained=True),
+)
+
+
+@dataclass(frozen=True)
+class ExperimentPlan:
+    """Sizes of one experiment.
+
+    ``robot_sets``: robot trajectories per training set (smaller first; each is the first N of the largest);
+    ``training``: the training preset family (``<model>-smoke``, ``<model>-quick`` or the task's paper preset);
+    ``train_steps``: None keeps the preset's steps; ``rollouts`` / ``ood_rollouts`` per checkpoint;
+    ``max_steps``: control steps per rollout at ``fps``; ``videos``: filmed in-distribution rollouts per
+    checkpoint; ``workers``: processes for collection and evaluation.
+    """
+
+    name: str
+    human_episodes: int
+    robot_sets: tuple[int, ...]
+    training: Training
+    methods: tuple[Method, ...] = MAIN_METHODS
+    train_steps: int | None = None
+    rollouts: int = 24
+    ood_rollouts: int = 12
+    max_steps: int = 360
+    fps: float = 30.0
+    videos: int = 1
+    workers: int = 1
+    full_resolution: bool = False
+
+    def __post_init__(self) -> None:
+        if self.human_episodes < 2:
+            raise ConfigError(f"experiment plan {self.name}: human_episodes must be >= 2 (train + val)")
+        if not self.robot_sets or min(self.robot_sets) < 2:
+            raise ConfigError(f"experiment plan {self.name}: robot_sets must be sizes >= 2, got {self.robot_sets}")
+        if list(self.robot_sets) != sorted(set(self.robot_sets)):
+            raise ConfigError(f"experiment plan {self.name}: robot_sets must be increasing, got {self.robot_sets}")
+        if self.training not in ("smoke", "quick", "full"):
+            raise ConfigError(f"experiment plan {self.name}: training must be smoke, quick or full")
+        if not self.methods or len(set(self.methods)) != len(self.methods):
+            raise ConfigError(f"experiment plan {self.name}: methods must be non-empty and distinct")
+        for method in self.methods:
+            if method.model not in ("mxt", "hit", "hpt", "mxt_agg") or (method.model == "hit" and method.pretrained):
+                raise ConfigError(f"experiment plan {self.name}: unknown method {method}")
+        if self.train_steps is not None and self.train_steps < 1:
+            raise ConfigError(f"experiment plan {self.name}: train_steps must be >= 1 or None")
+        if self.rollouts < 0 or self.ood_rollouts < 0 or self.rollouts + self.ood_rollouts == 0:
+            raise ConfigError(f"experiment plan {self.name}: rollouts and ood_rollouts must be >= 0, not both 0")
+        if self.max_steps < 1 or not self.fps > 0:
+            raise ConfigError(f"experiment plan {self.name}: max_steps and fps must be positive")
+        if self.videos < 0 or self.workers < 1:
+            raise ConfigError(f"experiment plan {self.name}: videos must be >= 0 and workers >= 1")
+
+    @property
+    def needs_human(self) -> bool:
+        return any(m.pretrained for m in self.methods)
+
+    def with_ablation(self) -> ExperimentPlan:
+        """The plan plus HPT and MXT-Agg, each from scratch and pretrained (the paper's ablation)."""
+        extra = tuple(m for m in ABLATION_METHODS if m not in self.methods)
+        return replace(self, methods=self.methods + extra)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "human_episodes": self.human_episodes,
+            "robot_sets": list(self.robot_sets),
+            "training": self.training,
+            "methods": [m.key for m in self.methods],
+            "train_steps": self.train_steps,
+            "rollouts": self.rollouts,
+            "ood_rollouts": self.ood_rollouts,
+            "max_steps": self.max_steps,
+            "fps": self.fps,
+            "videos": self.videos,
+            "workers": self.workers,
+            "full_resolution": self.full_resolution,
+        }
+
+
+PLANS = {
+    "smoke": ExperimentPlan(
+        "smoke", human_episodes=2, robot_sets=(2, 3), training="smoke", train_steps=2, rollouts=1, ood_rollouts=1,
+        max_steps=12, videos=1,
+    ),
+    "demo": ExperimentPlan(
+        "demo", human_episodes=12, robot_sets=(6,), training="smoke", methods=(Method("mxt"), Method("mxt", True)),
+        train_steps=60, rollouts=2, ood_rollouts=2, max_steps=300, videos=1,
+    ),
+    "quick": ExperimentPlan(
+        "quick", human_episodes=60, robot_sets=(10, 20), training="quick", train_steps=300, rollouts=8,
+        ood_rollouts=4, max_steps=300, videos=1, workers=2,
+    ),
+    "full": ExperimentPlan(
+        "full", human_episodes=300, robot_sets=(20, 40), training="full", rollouts=24, ood_rollouts=12,
+        max_steps=600, fps=60.0, videos=3, workers=8, full_resolution=True,
+    ),
+}  # fmt: skip
+
+
+def get_plan(name: str, *, ablation: bool = False) -> ExperimentPlan:
+    """The preset ``name`` (``smoke``, ``demo``, ``quick``, ``full``), with the ablation methods if asked."""
+    if name not in PLANS:
+        raise ConfigError(f"--preset must be one of {', '.join(PLANS)}, got {name!r}")
+    plan = PLANS[name]
+    return plan.with_ablation() if ablation else plan
+
+
+def check_mode(mode: str) -> str:
+    if mode not in MODES:
+        raise ConfigError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
+    return mode

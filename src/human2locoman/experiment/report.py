@@ -1,0 +1,186 @@
+"""The experiment's report, from the files of a finished run only (``plan.json``, ``runs/*/result.json``,
+``eval/eval.json``): ``report.md`` in the layout of the paper's Table II (rows = method x robot-set size,
+columns = SR / TS in- and out-of-distribution), the pretraining verdict, and the plots of Figures 6-8:
+per-substep success (``eval/substeps.png``, from ``evaluation``), validation-loss curves
+(``validation_loss.png``) and best validation loss against robot-set size (``best_validation_loss.png``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from human2locoman.errors import DataError
+from human2locoman.experiment.plan import Method
+from human2locoman.experiment.run import EVAL_DIR, PLAN_FILE, RESULT_FILE
+
+REPORT_FILE = "report.md"
+CURVES_FILE = "validation_loss.png"
+BEST_FILE = "best_validation_loss.png"
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DataError(path, "missing; run the experiment's earlier stages first") from None
+    except json.JSONDecodeError as exc:
+        raise DataError(path, f"not JSON ({exc.msg}, line {exc.lineno})") from None
+
+
+def _method(key: str) -> Method:
+    model, _, kind = key.rpartition("-")
+    return Method("hit") if key == "hit" else Method(model, pretrained=kind == "pretrained")
+
+
+def _rate(split: dict[str, Any]) -> str:
+    return (
+        f"{100 * split['success_rate']:.0f}% ({split['successes']}/{split['rollouts']})" if split["rollouts"] else "-"
+    )
+
+
+def _score(split: dict[str, Any]) -> str:
+    return f"{split['task_score']}/{split['max_task_score']}" if split["rollouts"] else "-"
+
+
+def _overall(splits: list[dict[str, Any]]) -> float:
+    rollouts = sum(s["rollouts"] for s in splits)
+    return sum(s["successes"] for s in splits) / rollouts if rollouts else 0.0
+
+
+def collect_rows(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The experiment's settings and one row per (method, robot-set size): metrics, best val loss, curve."""
+    setup = _read_json(out / PLAN_FILE)
+    evaluation = {c["label"]: c for c in _read_json(out / EVAL_DIR / "eval.json")["checkpoints"]}
+    rows = []
+    for size in setup["plan"]["robot_sets"]:
+        for key in setup["plan"]["methods"]:
+            label = f"{key}-{size}"
+            if label not in evaluation:
+                raise DataError(out / EVAL_DIR / "eval.json", f"no evaluation of {label}", key="checkpoints")
+            result = _read_json(out / "runs" / label / RESULT_FILE)
+            rows.append({
+                "method": _method(key).label, "key": key, "size": size, "metrics": evaluation[label]["metrics"],
+                "best_val_loss": result["best_val_loss"],
+                "curve": {int(step): loss for step, loss in result["val_losses"].items()},
+            })  # fmt: skip
+    return setup, rows
+
+
+def verdict(rows: list[dict[str, Any]], pretrained: str, scratch: str) -> list[str]:
+    """One line per robot-set size: does ``pretrained`` beat ``scratch`` in SR overall and out of distribution?"""
+    lines = []
+    by_key = {(r["key"], r["size"]): r for r in rows}
+    for size in sorted({r["size"] for r in rows}):
+        if (pretrained, size) not in by_key or (scratch, size) not in by_key:
+            continue
+        p, s = by_key[(pretrained, size)]["metrics"], by_key[(scratch, size)]["metrics"]
+        overall = (_overall([p["id"], p["ood"]]), _overall([s["id"], s["ood"]]))
+        ood = (p["ood"]["success_rate"], s["ood"]["success_rate"])
+        lines.append(
+            f"- {size} robot trajectories: SR overall {100 * overall[0]:.0f}% vs {100 * overall[1]:.0f}% "
+            f"({_compare(*overall)}), OOD {100 * ood[0]:.0f}% vs {100 * ood[1]:.0f}% ({_compare(*ood)})."
+        )
+    return lines
+
+
+def _compare(pretrained: float, scratch: float) -> str:
+    return "pretraining higher" if pretrained > scratch else "equal" if pretrained == scratch else "scratch higher"
+
+
+def plot_validation(rows: list[dict[str, Any]], curves: Path, best: Path) -> None:
+    """Validation-loss curves per robot-set size (Fig. 7) and the best loss against set size (Fig. 8)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sizes = sorted({r["size"] for r in rows})
+    figure, axes = plt.subplots(1, len(sizes), figsize=(4.5 * len(sizes), 3.4), squeeze=False)
+    for ax, size in zip(axes[0], sizes, strict=True):
+        for row in (r for r in rows if r["size"] == size and r["curve"]):
+            steps = sorted(row["curve"])
+            ax.plot(steps, [row["curve"][s] for s in steps], marker="o", label=row["method"])
+        ax.set_title(f"{size} robot trajectories")
+        ax.set_xlabel("step")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("validation loss")
+    axes[0][-1].legend(fontsize="small")
+    figure.tight_layout()
+    figure.savefig(curves, dpi=100)
+    plt.close(figure)
+
+    figure, ax = plt.subplots(figsize=(4.8, 3.4))
+    for method in dict.fromkeys(r["method"] for r in rows):
+        points = [(r["size"], r["best_val_loss"]) for r in rows if r["method"] == method and r["best_val_loss"]]
+        if points:
+            ax.plot(*zip(*points, strict=True), marker="o", label=method)
+    ax.set_xticks(sizes)
+    ax.set_xlabel("robot trajectories")
+    ax.set_ylabel("best validation loss")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
+    figure.tight_layout()
+    figure.savefig(best, dpi=100)
+    plt.close(figure)
+
+
+def markdown(setup: dict[str, Any], rows: list[dict[str, Any]], videos: list[str]) -> str:
+    """The report's text: settings and how to reproduce, Table II, the verdicts, the plots and videos."""
+    plan = setup["plan"]
+    lines = [
+        f"# Experiment: {setup['task']}, {setup['mode']} (preset {plan['name']})",
+        "",
+        f"Scripted demonstrations in the bundled simulation: {plan['human_episodes']} human, robot sets of "
+        f"{', '.join(map(str, plan['robot_sets']))} trajectories (nested: each is the first N of the largest). "
+        f"Training presets: `{plan['training']}`"
+        + (f", {plan['train_steps']} steps per run" if plan["train_steps"] else "")
+        + f". Evaluation: {plan['rollouts']} in-distribution (ID) and {plan['ood_rollouts']} out-of-distribution "
+        f"(OOD) rollouts per policy, at most {plan['max_steps']} steps at {plan['fps']:g} Hz, "
+        f"base seed {setup['seed']}.",
+        "",
+        f"Reproduce: `h2l experiment --task {setup['task']} --mode {setup['mode']} --preset {plan['name']} "
+        f"--seed {setup['seed']}" + (" --ablation" if any(k.startswith("hpt") for k in plan["methods"]) else "") + "`",
+        "",
+        "SR: success rate (successes/rollouts). TS: task score summed over rollouts (one point per substep, one "
+        "for the whole task) out of its maximum.",
+        "",
+        "| method | robot trajectories | ID SR | ID TS | OOD SR | OOD TS | best val loss |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        m = row["metrics"]
+        loss = "-" if row["best_val_loss"] is None else f"{row['best_val_loss']:.4f}"
+        lines.append(
+            f"| {row['method']} | {row['size']} | {_rate(m['id'])} | {_score(m['id'])} | {_rate(m['ood'])} "
+            f"| {_score(m['ood'])} | {loss} |"
+        )
+    for model, name in (("mxt", "MXT"), ("hpt", "HPT"), ("mxt_agg", "MXT-Agg")):
+        found = verdict(rows, f"{model}-pretrained", f"{model}-scratch")
+        if found:
+            lines += ["", f"Does pretraining on human data raise {name}'s success over training from scratch?", *found]
+    lines += [
+        "",
+        "## Plots",
+        "",
+        f"![per-substep success]({EVAL_DIR}/substeps.png)",
+        "",
+        f"![validation loss]({CURVES_FILE})",
+        "",
+        f"![best validation loss]({BEST_FILE})",
+        "",
+        f"Rollout details: [{EVAL_DIR}/summary.md]({EVAL_DIR}/summary.md).",
+    ]
+    if videos:
+        lines += ["", "## Videos", "", *(f"- [{v}]({v})" for v in videos)]
+    return "\n".join(lines) + "\n"
+
+
+def write_report(out: Path) -> Path:
+    """Write ``report.md`` and its plots into ``out`` (a finished experiment folder); returns the report."""
+    setup, rows = collect_rows(out)
+    plot_validation(rows, out / CURVES_FILE, out / BEST_FILE)
+    videos = sorted(str(p.relative_to(out)) for p in (out / EVAL_DIR).glob("videos/*.mp4"))
+    report = out / REPORT_FILE
+    report.write_text(markdown(setup, rows, videos))
+    return report

@@ -1,0 +1,309 @@
+"""Run an experiment stage by stage into one folder; every stage is skipped when its outputs exist.
+
+Layout of ``out``::
+
+    plan.json                 the plan, task, mode and seed (a rerun must match its data settings)
+    stages.jsonl              one line per stage and run: ``{"stage", "status": "ran" | "skipped", "seconds"}``
+    data/human/               scripted human demonstrations (``tasks.collect``; resumes by its own log)
+    data/robot/               the largest robot set; ``data/robot-<n>/`` hard links to its first n episodes
+    runs/<model>-pretrain/    pretraining on the human data (one per model, shared by every robot set)
+    runs/<method>-<n>/        each method on each robot set: checkpoints, TensorBoard, ``result.json``
+    eval/                     ``eval.json``, ``summary.md``, ``substeps.png``, ``videos/`` (``evaluation``)
+    report.md, *.png          the Table II report and its plots (``experiment.report``)
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+from human2locoman.errors import ConfigError, DataError
+from human2locoman.experiment.plan import ExperimentPlan, Method, check_mode
+
+LOG = logging.getLogger(__name__)
+PLAN_FILE = "plan.json"
+STAGE_LOG = "stages.jsonl"
+RESULT_FILE = "result.json"
+EVAL_DIR = "eval"
+ROBOT_SEED_OFFSET = 100_000
+"""Robot demonstrations use seeds from ``seed + ROBOT_SEED_OFFSET``, apart from the human ones."""
+DATA_KEYS = ("human_episodes", "robot_sets", "training", "train_steps", "fps", "full_resolution")
+TASK_PRESETS = {"shoe_rack": {"bimanual": "shoe_rack_bimanual"}}
+"""Task -> mode -> the name of its paper training preset, where it is not the task's own name."""
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One experiment: ``plan`` on ``task`` in ``mode`` into ``out``, seeded by ``seed``."""
+
+    plan: ExperimentPlan
+    task: str
+    mode: str
+    out: Path
+    seed: int = 0
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        check_mode(self.mode)
+        if self.seed < 0:
+            raise ConfigError(f"--seed must be >= 0, got {self.seed}")
+        if self.out.exists() and not self.out.is_dir():
+            raise ConfigError(f"--out {self.out}: exists and is not a directory")
+
+    @property
+    def human_dir(self) -> Path:
+        return self.out / "data" / "human"
+
+    def robot_dir(self, size: int | None = None) -> Path:
+        return self.out / "data" / ("robot" if size is None else f"robot-{size}")
+
+    def pretrain_dir(self, model: str) -> Path:
+        return self.out / "runs" / f"{model}-pretrain"
+
+    def run_dir(self, method: Method, size: int) -> Path:
+        return self.out / "runs" / f"{method.key}-{size}"
+
+    def label(self, method: Method, size: int) -> str:
+        return f"{method.key}-{size}"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"task": self.task, "mode": self.mode, "seed": self.seed, "plan": self.plan.to_dict()}
+
+
+class StageLog:
+    """Numbered stages: logs each title, skips the finished ones, appends the outcome to ``stages.jsonl``."""
+
+    def __init__(self, out: Path, total: int) -> None:
+        self.path, self.total, self.index = out / STAGE_LOG, total, 0
+
+    def run(self, name: str, title: str, done: bool, action: Callable[[], object]) -> None:
+        """Run ``action()`` unless ``done``; either way log it as stage ``name``."""
+        self.index += 1
+        status = "skipped" if done else "ran"
+        LOG.info("[%d/%d] %s%s", self.index, self.total, title, " (done before, skipped)" if done else "")
+        started = time.perf_counter()
+        if not done:
+            action()
+        seconds = time.perf_counter() - started
+        if not done:
+            LOG.info("      done in %.1f s", seconds)
+        entry = {"stage": name, "status": status, "seconds": round(seconds, 3), "finished": time.time()}
+        with self.path.open("a") as log:
+            log.write(json.dumps(entry) + "\n")
+
+
+def read_stage_log(out: Path) -> list[dict[str, Any]]:
+    """The entries of ``out/stages.jsonl`` (empty when there is none)."""
+    path = out / STAGE_LOG
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def run_experiment(experiment: Experiment) -> Path:
+    """Every stage of ``experiment``; returns the report's path."""
+    import torchvision  # noqa: F401  (before the first EGL context: its triton import after Mesa's LLVM crashed)
+
+    from human2locoman.experiment.report import write_report
+
+    plan, out = experiment.plan, experiment.out
+    out.mkdir(parents=True, exist_ok=True)
+    _check_plan(experiment)
+    (out / PLAN_FILE).write_text(json.dumps(experiment.to_dict(), indent=1) + "\n")
+    pretrained_models = sorted({m.model for m in plan.methods if m.pretrained})
+    runs = [(m, n) for n in plan.robot_sets for m in plan.methods]
+    stages = StageLog(out, total=int(plan.needs_human) + 1 + len(pretrained_models) + len(runs) + 2)
+
+    if plan.needs_human:
+        episodes = plan.human_episodes
+        stages.run(
+            "collect/human",
+            f"scripted human demonstrations: {episodes}",
+            _collected(experiment.human_dir, episodes),
+            partial(_collect, experiment, "human", episodes, experiment.human_dir, experiment.seed),
+        )
+    sizes = plan.robot_sets
+    stages.run(
+        "collect/robot",
+        f"scripted robot demonstrations: {sizes[-1]} (sets of {', '.join(map(str, sizes))})",
+        _collected(experiment.robot_dir(), sizes[-1]) and all(_collected(experiment.robot_dir(n), n) for n in sizes),
+        partial(_collect_robot, experiment),
+    )
+    for model in pretrained_models:
+        run_dir = experiment.pretrain_dir(model)
+        stages.run(
+            f"train/{model}-pretrain",
+            f"pretraining {model} on the human demonstrations",
+            _trained(run_dir),
+            partial(_train, experiment, model, "pretrain", experiment.human_dir, run_dir),
+        )
+    for method, size in runs:
+        stage = "finetune" if method.pretrained else "scratch"
+        init = experiment.pretrain_dir(method.model) if method.pretrained else None
+        run_dir = experiment.run_dir(method, size)
+        stages.run(
+            f"train/{experiment.label(method, size)}",
+            f"training {method.label} on {size} robot demonstrations",
+            _trained(run_dir),
+            partial(_train, experiment, method.model, stage, experiment.robot_dir(size), run_dir, init),
+        )
+    run_dirs = {experiment.label(m, n): experiment.run_dir(m, n) for m, n in runs}
+    stages.run(
+        "evaluate",
+        f"evaluating {len(run_dirs)} policies: {plan.rollouts} in- and {plan.ood_rollouts} out-of-distribution "
+        "rollouts each",
+        _evaluated(out / EVAL_DIR, run_dirs),
+        partial(_evaluate, experiment, run_dirs),
+    )
+    report: list[Path] = []
+    stages.run("report", "writing the report", False, lambda: report.append(write_report(out)))
+    return report[0]
+
+
+def _check_plan(experiment: Experiment) -> None:
+    """A folder holds one experiment: its data settings, task, mode and seed must match the earlier run's."""
+    path = experiment.out / PLAN_FILE
+    if not path.exists():
+        return
+    before = json.loads(path.read_text())
+    now = experiment.to_dict()
+    keys = [k for k in ("task", "mode", "seed") if before.get(k) != now[k]]
+    keys += [f"plan.{k}" for k in DATA_KEYS if before.get("plan", {}).get(k) != now["plan"][k]]
+    if keys:
+        raise ConfigError(
+            f"--out {experiment.out}: holds an experiment with other {', '.join(keys)}; use another --out"
+        )
+
+
+def _collected(directory: Path, episodes: int) -> bool:
+    return directory.is_dir() and len(list(directory.glob("episode_*.hdf5"))) >= episodes
+
+
+def _trained(run_dir: Path) -> bool:
+    return (run_dir / RESULT_FILE).exists()
+
+
+def _evaluated(eval_dir: Path, run_dirs: dict[str, Path]) -> bool:
+    path = eval_dir / "eval.json"
+    if not path.exists():
+        return False
+    return [c["label"] for c in json.loads(path.read_text())["checkpoints"]] == list(run_dirs)
+
+
+def _collect(experiment: Experiment, body: str, episodes: int, out: Path, seed: int) -> None:
+    from human2locoman.tasks.collect import CollectConfig, collect
+
+    plan = experiment.plan
+    config = CollectConfig(
+        task=experiment.task, body=body, mode=experiment.mode, episodes=episodes, out=out, seed=seed,
+        workers=plan.workers, fps=plan.fps, full_resolution=plan.full_resolution, progress=experiment.progress,
+    )  # fmt: skip
+    collect(config)
+    if not _collected(out, episodes):
+        have = len(list(out.glob("episode_*.hdf5")))
+        raise DataError(out, f"only {have} of {episodes} scripted {body} demonstrations succeeded")
+
+
+def _collect_robot(experiment: Experiment) -> None:
+    """The largest robot set, then each smaller set as hard links to its first episodes (nested sets)."""
+    from human2locoman.data.episode import list_episodes
+
+    sizes = experiment.plan.robot_sets
+    source = experiment.robot_dir()
+    _collect(experiment, "locoman", sizes[-1], source, experiment.seed + ROBOT_SEED_OFFSET)
+    episodes = list_episodes(source)
+    for size in sizes:
+        target = experiment.robot_dir(size)
+        if target.exists():
+            shutil.rmtree(target)
+        target.mkdir(parents=True)
+        for episode in episodes[:size]:
+            try:
+                os.link(episode, target / episode.name)
+            except OSError:
+                shutil.copy2(episode, target / episode.name)
+
+
+def training_preset(model: str, stage: str, task: str, mode: str, training: str) -> dict[str, Any]:
+    """The raw training config of ``model`` in ``stage`` (pretrain | finetune | scratch) for a preset family.
+
+    MXT has a preset per stage; the other models have scratch presets, to which the stage's overlay
+    (``_stage_pretrain`` / ``_stage_finetune``) is applied. Where a family lacks a model (HPT and MXT-Agg in
+    ``quick``), the task's paper preset gets the family's sizes (``_quick``).
+    """
+    from human2locoman.training.presets import deep_merge, list_presets, resolve
+
+    family = TASK_PRESETS.get(task, {}).get(mode, task) if training == "full" else training
+    if model == "mxt":
+        return resolve(f"mxt-{stage}-{family}")
+    name = f"{model}-{family}"
+    if name in list_presets():
+        raw = resolve(name)
+    else:
+        paper = TASK_PRESETS.get(task, {}).get(mode, task)
+        raw = deep_merge(resolve(f"{model}-{paper}"), resolve(f"_{training}"))
+    return raw if stage == "scratch" else deep_merge(raw, resolve(f"_stage_{stage}"))
+
+
+def _train(experiment: Experiment, model: str, stage: str, data: Path, run_dir: Path, init: Path | None = None) -> None:
+    from human2locoman.training.config import apply_overrides, train_config
+    from human2locoman.training.trainer import Trainer
+
+    raw = training_preset(model, stage, experiment.task, experiment.mode, experiment.plan.training)
+    overrides = [f"seed={experiment.seed}"]
+    steps = experiment.plan.train_steps
+    if steps is not None:
+        overrides.append(f"steps={steps}")
+        overrides += [f"{key}={min(int(raw.get(key, steps)), steps)}" for key in ("eval_every", "checkpoint_every")]
+    if init is not None:
+        overrides.append(f"init.checkpoint={best_checkpoint(init)}")
+    config = train_config(apply_overrides(raw, overrides))
+    if run_dir.exists():
+        shutil.rmtree(run_dir)  # an unfinished run (no result.json) starts over
+    result = Trainer(config, [data], run_dir, progress=experiment.progress).fit()
+    summary = {
+        "model": model,
+        "stage": stage,
+        "data": str(data),
+        "steps": result.steps,
+        "losses": result.losses,
+        "val_losses": {str(k): v for k, v in sorted(result.val_losses.items())},
+        "best_val_loss": result.best_val_loss,
+    }
+    (run_dir / RESULT_FILE).write_text(json.dumps(summary, indent=1) + "\n")
+
+
+def best_checkpoint(run_dir: Path) -> Path:
+    """The run's best checkpoint (its last one where no validation ran)."""
+    best = run_dir / "checkpoints" / "best"
+    return (
+        best if best.exists() or not (run_dir / "checkpoints" / "last").exists() else run_dir / "checkpoints" / "last"
+    )
+
+
+def _evaluate(experiment: Experiment, run_dirs: dict[str, Path]) -> None:
+    from human2locoman.evaluation.evaluate import EvalConfig, evaluate
+    from human2locoman.evaluation.report import write_report
+    from human2locoman.evaluation.rollout import RolloutConfig
+
+    plan = experiment.plan
+    config = EvalConfig(
+        checkpoints={label: best_checkpoint(run_dir) for label, run_dir in run_dirs.items()},
+        out=experiment.out / EVAL_DIR,
+        rollout=RolloutConfig(task=experiment.task, mode=experiment.mode, fps=plan.fps, max_steps=plan.max_steps),
+        rollouts=plan.rollouts,
+        ood_rollouts=plan.ood_rollouts,
+        workers=plan.workers,
+        seed=experiment.seed,
+        videos=plan.videos,
+        progress=experiment.progress,
+    )
+    write_report(evaluate(config), experiment.out / EVAL_DIR)

@@ -1,0 +1,73 @@
+"""Experiment presets: validation, the ablation, and the training configs each method and stage resolves to."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+from human2locoman.errors import ConfigError
+from human2locoman.experiment.plan import ABLATION_METHODS, MAIN_METHODS, PLANS, ExperimentPlan, Method, get_plan
+from human2locoman.experiment.run import training_preset
+from human2locoman.training.config import train_config
+
+
+def test_presets_are_valid_and_grow_from_smoke_to_full() -> None:
+    sizes = [PLANS[name].robot_sets[-1] for name in ("smoke", "quick", "full")]
+    assert sizes == sorted(sizes) and len(set(sizes)) == 3
+    assert PLANS["full"].robot_sets == (20, 40)  # the paper's TC-Uni smaller and larger sets
+    assert PLANS["full"].rollouts == 24 and PLANS["full"].ood_rollouts == 12
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"human_episodes": 1},
+        {"robot_sets": ()},
+        {"robot_sets": (4, 2)},
+        {"robot_sets": (2, 2)},
+        {"training": "huge"},
+        {"methods": (Method("hit", pretrained=True),)},
+        {"methods": (Method("mxt"), Method("mxt"))},
+        {"train_steps": 0},
+        {"rollouts": 0, "ood_rollouts": 0},
+        {"workers": 0},
+    ],
+)
+def test_plan_rejects_bad_settings(change: dict) -> None:
+    with pytest.raises(ConfigError, match="experiment plan smoke"):
+        replace(PLANS["smoke"], **change)
+
+
+def test_ablation_adds_hpt_and_mxt_agg_once() -> None:
+    plan = get_plan("quick", ablation=True)
+    assert plan.methods == MAIN_METHODS + ABLATION_METHODS
+    assert plan.with_ablation().methods == plan.methods
+    assert [m.label for m in ABLATION_METHODS] == ["HPT-Scratch", "HPT-Pretrained", "MXT-Agg-Scratch",
+                                                   "MXT-Agg-Pretrained"]  # fmt: skip
+
+
+def test_unknown_preset_is_a_config_error() -> None:
+    with pytest.raises(ConfigError, match="--preset"):
+        get_plan("medium")
+
+
+def test_needs_human_only_with_a_pretrained_method() -> None:
+    plan = ExperimentPlan("x", human_episodes=2, robot_sets=(2,), training="smoke", methods=(Method("hit"),))
+    assert not plan.needs_human
+    assert replace(plan, methods=(Method("hpt", pretrained=True),)).needs_human
+
+
+@pytest.mark.parametrize("training", ["smoke", "quick", "full"])
+@pytest.mark.parametrize("model", ["mxt", "hit", "hpt", "mxt_agg"])
+def test_training_preset_of_every_model_stage_and_family(model: str, training: str) -> None:
+    stages = ["scratch"] if model == "hit" else ["pretrain", "finetune", "scratch"]
+    for stage in stages:
+        config = train_config(training_preset(model, stage, "toy_collection", "unimanual-right", training))
+        assert config.model.name == model
+        assert config.embodiments == (["human"] if stage == "pretrain" else ["locoman"])
+        assert config.optimizer.lr == pytest.approx({"pretrain": 1e-4}.get(stage, 2e-5 if model == "hit" else 5e-5))
+        if training == "quick":
+            assert config.data["image_sizes"]["main"] == [60, 160]
+        if training == "full":
+            assert config.data["chunk_size"] == 60  # the paper's TC-Uni chunk

@@ -1,0 +1,80 @@
+"""The smoke experiment end to end (data, training, evaluation, report), its resumability and its CLI."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import pytest
+
+from human2locoman.errors import ConfigError
+from human2locoman.experiment.cli import register
+from human2locoman.experiment.plan import get_plan
+from human2locoman.experiment.report import verdict
+from human2locoman.experiment.run import Experiment, read_stage_log, run_experiment
+
+TASK, MODE = "toy_collection", "unimanual-right"
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("experiment")
+    run_experiment(Experiment(get_plan("smoke"), TASK, MODE, out, progress=False))
+    return out
+
+
+def test_smoke_experiment_writes_table_plots_and_videos(finished: Path) -> None:
+    plan = get_plan("smoke")
+    report = (finished / "report.md").read_text()
+    labels = [json.loads((finished / "eval" / "eval.json").read_text())["checkpoints"][i]["label"] for i in range(6)]
+    assert labels == [f"{m.key}-{n}" for n in plan.robot_sets for m in plan.methods]
+    rows = [line for line in report.splitlines() if line.startswith("| ") and line.split("|")[2].strip().isdigit()]
+    assert [(r.split("|")[1].strip(), int(r.split("|")[2])) for r in rows] == [
+        (m.label, n) for n in plan.robot_sets for m in plan.methods
+    ]
+    assert all(r.count("/") >= 4 for r in rows)  # SR and TS, in- and out-of-distribution
+    for plot in ("validation_loss.png", "best_validation_loss.png", "eval/substeps.png"):
+        assert (finished / plot).stat().st_size > 1000
+        assert plot in report
+    videos = sorted((finished / "eval" / "videos").glob("*.mp4"))
+    assert len(videos) == len(labels) and all(str(v.relative_to(finished)) in report for v in videos)
+    for n in plan.robot_sets:
+        assert len(list((finished / "data" / f"robot-{n}").glob("episode_*.hdf5"))) == n
+
+
+def test_second_run_skips_every_finished_stage(finished: Path) -> None:
+    checkpoint = finished / "runs" / "mxt-pretrained-3" / "checkpoints" / "best"
+    before = {p: p.stat().st_mtime_ns for p in checkpoint.iterdir()}
+    first = read_stage_log(finished)
+    run_experiment(Experiment(get_plan("smoke"), TASK, MODE, finished, progress=False))
+    second = read_stage_log(finished)[len(first) :]
+    assert [e["stage"] for e in second] == [e["stage"] for e in first]
+    assert {e["status"] for e in first} == {"ran"}
+    assert [e["status"] for e in second] == ["skipped"] * (len(second) - 1) + ["ran"]  # the report is rewritten
+    assert {p: p.stat().st_mtime_ns for p in checkpoint.iterdir()} == before
+
+
+def test_cli_resumes_and_refuses_another_seed(finished: Path) -> None:
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers(dest="command"))
+    common = ["experiment", "--task", TASK, "--mode", MODE, "--preset", "smoke", "--out", str(finished)]
+    args = parser.parse_args([*common, "--no-progress"])
+    assert args.func(args) == 0
+    assert read_stage_log(finished)[-2]["status"] == "skipped"
+    args = parser.parse_args([*common, "--seed", "1"])
+    with pytest.raises(ConfigError, match="seed"):
+        args.func(args)
+
+
+def test_verdict_compares_pretrained_with_scratch_overall_and_ood() -> None:
+    def row(key: str, ids: int, oods: int) -> dict:
+        split = {"rollouts": 4, "task_score": 0, "max_task_score": 12}
+        metrics = {"id": {**split, "successes": ids, "success_rate": ids / 4},
+                   "ood": {**split, "successes": oods, "success_rate": oods / 4}}  # fmt: skip
+        return {"key": key, "size": 20, "metrics": metrics}
+
+    lines = verdict([row("mxt-pretrained", 3, 1), row("mxt-scratch", 1, 2)], "mxt-pretrained", "mxt-scratch")
+    assert lines == [
+        "- 20 robot trajectories: SR overall 50% vs 38% (pretraining higher), OOD 25% vs 50% (scratch higher)."
+    ]
