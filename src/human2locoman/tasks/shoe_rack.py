@@ -26,9 +26,15 @@ import numpy as np
 from human2locoman import geometry
 from human2locoman.errors import ConfigError
 from human2locoman.sim.scene import ObjectSpec, object_body_name
-from human2locoman.tasks.base import EpisodePlan, Item, Task, body_position, grasp_point, park_pose
-
-PLACEMENT_TRIES = 200
+from human2locoman.tasks.base import (
+    PLACEMENT_TRIES,
+    EpisodePlan,
+    Item,
+    Task,
+    body_position,
+    grasp_point,
+    park_pose,
+)
 
 
 def body_rotation(env: Any, name: str) -> np.ndarray:
