@@ -47,7 +47,7 @@ def test_config_json_round_trip(name: str) -> None:
         ("mxt", {"trunk_heads": 5}, "trunk_heads"),
         ("mxt", {"loss": "l2"}, "loss"),
         ("mxt", {"proprio_tokens": {"body": 0}}, "proprio_tokens"),
-        ("mxt", {"pretrained_backbone": "r18.pth"}, "pretrained_backbone"),
+        ("mxt", {"pretrained_backbone": "r18.pth", "backbone_norm": "group"}, "pretrained_backbone"),
         ("mxt", {"hiden_dim": 64}, "hiden_dim"),
         ("hpt", {"stem_mlp_widths": []}, "stem_mlp_widths"),
         ("hit", {"feature_loss_weight": -1.0}, "feature_loss_weight"),

@@ -34,7 +34,7 @@ class PolicyConfig:
 
     loss: LossKind = "l1"
     smooth_l1_beta: float = 0.05
-    backbone_norm: BackboneNorm = "group"
+    backbone_norm: BackboneNorm = "batch"
     pretrained_backbone: str | None = None
     channels_last: bool = False
 

@@ -94,7 +94,7 @@ def _norm_layer(norm: BackboneNorm) -> Callable[[int], nn.Module]:
     return nn.BatchNorm2d
 
 
-def resnet18_features(norm: BackboneNorm = "group", pretrained: str | None = None) -> nn.Sequential:
+def resnet18_features(norm: BackboneNorm = "batch", pretrained: str | None = None) -> nn.Sequential:
     """ResNet-18 without pooling and classifier: ``(B, 3, H, W)`` -> ``(B, 512, ceil(H/32), ceil(W/32))``.
 
     Built with ``weights=None`` (nothing is downloaded); ``pretrained`` is a LOCAL torchvision state dict
