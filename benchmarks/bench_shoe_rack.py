@@ -17,16 +17,13 @@ import statistics
 import sys
 import time
 
-import human2locoman.tasks.operators as operators
 from human2locoman.tasks.collect import CollectConfig, Demonstrator
-from human2locoman.tasks.operators.shoe_rack import shoe_rack_operator
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--runs", type=int, default=3)
     args = parser.parse_args()
-    operators.make_operator = shoe_rack_operator  # the package dispatch does not list the shoe rack yet
     lines = [
         "## Shoe rack demonstrations",
         "",

@@ -9,7 +9,6 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import human2locoman.tasks.operators as operators
 from human2locoman.errors import ConfigError
 from human2locoman.sim.env import EnvConfig, H2LEnv
 from human2locoman.tasks.collect import CollectConfig, Demonstrator
@@ -18,9 +17,8 @@ from human2locoman.tasks.registry import make_task
 
 
 @pytest.fixture
-def demonstrator(monkeypatch: pytest.MonkeyPatch):  # type: ignore[no-untyped-def]
-    """A scripted-collection demonstrator (no recorder) whose operator dispatch knows the shoe rack."""
-    monkeypatch.setattr(operators, "make_operator", shoe_rack_operator)
+def demonstrator():  # type: ignore[no-untyped-def]
+    """Scripted-collection demonstrators (no recorder) of the shoe rack, closed after the test."""
     made = []
 
     def make(mode: str) -> Demonstrator:

@@ -13,4 +13,8 @@ def make_operator(task: Any, plan: Any, env: Any) -> Any:
         from human2locoman.tasks.operators.toy_collection import toy_collection_operator
 
         return toy_collection_operator(task, plan, env)
+    if task.name == "shoe_rack":
+        from human2locoman.tasks.operators.shoe_rack import shoe_rack_operator
+
+        return shoe_rack_operator(task, plan, env)
     raise ConfigError(f"task {task.name!r} has no scripted operator yet")
