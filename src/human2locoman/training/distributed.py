@@ -78,11 +78,15 @@ def wrap_model(model: nn.Module, context: DistContext, device: torch.device) -> 
     """``DistributedDataParallel(model)`` in a multi-process job, else ``model`` unchanged.
 
     A batch of one embodiment leaves the other embodiments' tokenizers and detokenizers without gradients,
-    so DDP must look for unused parameters exactly when the model serves several embodiments.
+    so DDP must look for unused parameters exactly when the model serves several embodiments. On CUDA the
+    image backbones' BatchNorm layers become SyncBatchNorm (converted in place); on CPU each rank normalises
+    with its own slice's statistics.
     """
     if not context.enabled:
         return model
     device_ids = [device.index] if device.type == "cuda" else None
+    if device.type == "cuda":  # batch statistics over the global batch (SyncBatchNorm needs CUDA)
+        model = nn.SyncBatchNorm.convert_sync_batchnorm(model)
     several = len(getattr(model, "embodiment_names", ())) != 1
     return DistributedDataParallel(model, device_ids=device_ids, find_unused_parameters=several)
 
