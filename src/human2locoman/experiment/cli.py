@@ -11,6 +11,8 @@ from typing import Any
 from human2locoman.experiment.plan import MODES, PLANS
 
 LOG = logging.getLogger(__name__)
+QUIET_LOGGERS = ("OpenGL", "human2locoman.teleop.recorder")
+"""Loggers kept to warnings: PyOpenGL's accelerator notice and one line per recorded demonstration."""
 
 
 def register(subparsers: Any) -> None:
@@ -32,8 +34,7 @@ def register(subparsers: Any) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    logging.getLogger("OpenGL").setLevel(logging.WARNING)
+    quiet_logs()
     from human2locoman.experiment.plan import get_plan
     from human2locoman.experiment.run import Experiment, run_experiment
     from human2locoman.tasks.registry import load_config
@@ -43,9 +44,22 @@ def run_command(args: argparse.Namespace) -> int:
     experiment = Experiment(
         get_plan(args.preset, ablation=args.ablation), args.task, args.mode, out, args.seed, not args.no_progress
     )
-    report = run_experiment(experiment)
-    LOG.info("data:    %s", out / "data")
-    LOG.info("runs:    %s (checkpoints, TensorBoard logs)", out / "runs")
-    LOG.info("eval:    %s (rollouts, videos)", out / "eval")
-    LOG.info("report:  %s", report)
+    log_outputs(out, run_experiment(experiment))
     return 0
+
+
+def quiet_logs() -> None:
+    """Offscreen rendering by default and no INFO chatter from the simulation's libraries."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    for name in QUIET_LOGGERS:
+        logging.getLogger(name).setLevel(logging.WARNING)
+
+
+def log_outputs(out: Path, report: Path) -> None:
+    """Where a finished experiment wrote everything."""
+    LOG.info("data:    %s (scripted demonstrations, HDF5)", out / "data")
+    LOG.info("runs:    %s (checkpoints, TensorBoard logs)", out / "runs")
+    LOG.info("eval:    %s (rollouts, summary)", out / "eval")
+    for video in sorted((out / "eval" / "videos").glob("*.mp4")):
+        LOG.info("video:   %s", video)
+    LOG.info("report:  %s", report)

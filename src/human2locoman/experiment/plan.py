@@ -2,8 +2,8 @@
 
 An experiment (the paper's Table II) trains every :class:`Method` on every robot-set size and evaluates
 each on in- and out-of-distribution objects. ``smoke`` runs in seconds (tests), ``demo`` is the smallest
-complete loop (``h2l demo``), ``quick`` fits a 2-core CPU in about an hour per task, ``full`` is the
-paper's sizes for a GPU.
+complete loop (``h2l demo``; ``demo-smoke`` for its tests), ``quick`` fits a 2-core CPU in about an hour
+per task, ``full`` is the paper's sizes for a GPU.
 """
 
 from __future__ import annotations
@@ -130,6 +130,10 @@ PLANS = {
         "demo", human_episodes=12, robot_sets=(6,), training="smoke", methods=(Method("mxt"), Method("mxt", True)),
         train_steps=60, rollouts=2, ood_rollouts=2, max_steps=300, videos=1,
     ),
+    "demo-smoke": ExperimentPlan(
+        "demo-smoke", human_episodes=2, robot_sets=(2,), training="smoke", methods=(Method("mxt"), Method("mxt", True)),
+        train_steps=2, rollouts=1, ood_rollouts=1, max_steps=12, videos=1,
+    ),
     "quick": ExperimentPlan(
         "quick", human_episodes=60, robot_sets=(10, 20), training="quick", train_steps=300, rollouts=8,
         ood_rollouts=4, max_steps=300, videos=1, workers=2,
@@ -142,7 +146,7 @@ PLANS = {
 
 
 def get_plan(name: str, *, ablation: bool = False) -> ExperimentPlan:
-    """The preset ``name`` (``smoke``, ``demo``, ``quick``, ``full``), with the ablation methods if asked."""
+    """The preset ``name`` (a key of ``PLANS``), with the ablation methods if asked."""
     if name not in PLANS:
         raise ConfigError(f"--preset must be one of {', '.join(PLANS)}, got {name!r}")
     plan = PLANS[name]
