@@ -67,6 +67,14 @@ def test_cli_resumes_and_refuses_another_seed(finished: Path) -> None:
         args.func(args)
 
 
+def test_a_run_without_its_result_is_retrained_and_evaluation_redone(finished: Path) -> None:
+    (finished / "runs" / "hit-2" / "result.json").unlink()
+    first = len(read_stage_log(finished))
+    run_experiment(Experiment(get_plan("smoke"), TASK, MODE, finished, progress=False))
+    ran = [e["stage"] for e in read_stage_log(finished)[first:] if e["status"] == "ran"]
+    assert ran == ["train/hit-2", "evaluate", "report"]
+
+
 def test_verdict_compares_pretrained_with_scratch_overall_and_ood() -> None:
     def row(key: str, ids: int, oods: int) -> dict:
         split = {"rollouts": 4, "task_score": 0, "max_task_score": 12}

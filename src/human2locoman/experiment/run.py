@@ -192,8 +192,12 @@ def _trained(run_dir: Path) -> bool:
 
 
 def _evaluated(eval_dir: Path, run_dirs: dict[str, Path]) -> bool:
+    """Evaluated when ``eval.json`` covers exactly these runs and is newer than each of their results."""
     path = eval_dir / "eval.json"
     if not path.exists():
+        return False
+    results = [run_dir / RESULT_FILE for run_dir in run_dirs.values()]
+    if not all(r.exists() and r.stat().st_mtime_ns <= path.stat().st_mtime_ns for r in results):
         return False
     return [c["label"] for c in json.loads(path.read_text())["checkpoints"]] == list(run_dirs)
 
