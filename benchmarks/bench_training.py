@@ -5,7 +5,7 @@ the paper's MXT sizes. Measured in one run, median of ``--repeats`` timing windo
 
 * training samples/s of one full step (forward, backward, fused AdamW) on an in-memory batch, in fp32
   and in bf16 autocast + channels_last;
-* the bound: the two ResNet-18 encoders alone (GroupNorm, as MXT builds them), forward + backward, at
+* the bound: the two ResNet-18 encoders alone (MXT's default BatchNorm backbone), forward + backward, at
   the same size and precision; timing windows of all four alternate so machine load hits them alike;
 * the validation loss of two otherwise identical trainer runs (tiny MXT, synthetic episodes), fp32 vs bf16.
 
@@ -93,7 +93,7 @@ def mxt_step(bf16: bool, channels_last: bool) -> Callable[[], None]:
 
 def encoder_step(bf16: bool, channels_last: bool) -> Callable[[], None]:
     """The bound: the two ResNet-18 feature extractors (as MXT builds them), forward + backward."""
-    encoders = {view: resnet18_features("group") for view in SIZES}
+    encoders = {view: resnet18_features() for view in SIZES}
     images = {view: torch.randn(BATCH, 3, *size) for view, size in SIZES.items()}
     if channels_last:
         for view in SIZES:
