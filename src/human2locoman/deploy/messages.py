@@ -32,7 +32,7 @@ import numpy as np
 from human2locoman.data.schema import OTHER_DIMS, PROPRIO_DIMS
 from human2locoman.deploy.ensembling import COMMAND_DIM
 from human2locoman.errors import MessageError
-from human2locoman.teleop.net import MessageStats
+from human2locoman.teleop.net import Dropped, MessageStats, decode_or_drop
 
 LOG = logging.getLogger(__name__)
 
@@ -208,16 +208,8 @@ class StreamFilter:
 
     def admit(self, frames: Sequence[bytes], decode: Callable[[Sequence[bytes]], MessageT]) -> MessageT | None:
         size = sum(len(f) for f in frames)
-        if size > self.max_bytes:
-            self._drop("oversized", f"{size} bytes > {self.max_bytes}")
-            return None
-        try:
-            message = decode(frames)
-        except MessageError as exc:
-            self._drop("malformed", str(exc))
-            return None
-        except Exception as exc:  # hostile input must never reach the control loop, whatever it breaks
-            self._drop("malformed", f"{type(exc).__name__}: {exc}")
+        message = decode_or_drop(size, self.max_bytes, lambda: decode(frames), self._drop)
+        if isinstance(message, Dropped):
             return None
         if self.token_ok is not None and not self.token_ok(getattr(message, "token", None)):
             self._drop("unauthorized", "missing or wrong token")
@@ -232,8 +224,7 @@ class StreamFilter:
         return message
 
     def _drop(self, reason: str, detail: str) -> None:
-        setattr(self.stats, reason, getattr(self.stats, reason) + 1)
-        LOG.warning("%s: dropped %s message (%s)", self.name, reason.replace("_", "-"), detail[:200])
+        self.stats.drop(self.name, reason, detail)
 
 
 def _header(frames: Sequence[bytes], kind: str) -> dict[str, Any]:

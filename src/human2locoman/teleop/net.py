@@ -15,11 +15,13 @@ import logging
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 from human2locoman.errors import ConfigError, MessageError
 from human2locoman.teleop.xr import XRFrame
 
 LOG = logging.getLogger(__name__)
+T = TypeVar("T")
 
 LOCALHOST = "127.0.0.1"
 DEFAULT_MAX_MESSAGE_BYTES = 1 << 20
@@ -73,6 +75,33 @@ class MessageStats:
     def dropped(self) -> int:
         return self.oversized + self.malformed + self.out_of_order + self.unauthorized
 
+    def drop(self, stream: str, reason: str, detail: str) -> None:
+        """Count one dropped message of ``stream`` under ``reason`` (a counter's name) and log it on one line."""
+        setattr(self, reason, getattr(self, reason) + 1)
+        LOG.warning("%s: dropped %s message (%s)", stream, reason.replace("_", "-"), detail[:200])
+
+
+class Dropped:
+    """What :func:`decode_or_drop` returns for a dropped message (``None`` may be a valid decode)."""
+
+
+DROPPED = Dropped()
+
+
+def decode_or_drop(size: int, max_bytes: int, decode: Callable[[], T], drop: Callable[[str, str], None]) -> T | Dropped:
+    """``decode()`` of a message of ``size`` bytes; an oversized or undecodable one goes to ``drop(reason,
+    detail)`` and gives :data:`DROPPED`. Never raises: hostile input must not reach the control loop."""
+    if size > max_bytes:
+        drop("oversized", f"{size} bytes > {max_bytes}")
+        return DROPPED
+    try:
+        return decode()
+    except MessageError as exc:
+        drop("malformed", str(exc))
+    except Exception as exc:  # whatever the input breaks
+        drop("malformed", f"{type(exc).__name__}: {exc}")
+    return DROPPED
+
 
 @dataclass
 class MessageGate:
@@ -90,18 +119,8 @@ class MessageGate:
         ``parse`` may return None for a valid message that carries no frame (e.g. a camera-only event).
         """
         with self._lock:
-            if len(raw) > self.max_message_bytes:
-                self._drop("oversized", f"{len(raw)} bytes > {self.max_message_bytes}")
-                return None
-            try:
-                frame = parse(raw)
-            except MessageError as exc:
-                self._drop("malformed", str(exc))
-                return None
-            except Exception as exc:  # hostile input must never reach the control loop, whatever it breaks
-                self._drop("malformed", f"{type(exc).__name__}: {exc}")
-                return None
-            if frame is None:
+            frame = decode_or_drop(len(raw), self.max_message_bytes, lambda: parse(raw), self._drop)
+            if frame is None or isinstance(frame, Dropped):
                 return None
             if frame.time <= self._last_time:
                 self._drop("out_of_order", f"time {frame.time:.6f} <= last {self._last_time:.6f}")
@@ -118,5 +137,4 @@ class MessageGate:
             self._drop(reason, detail)
 
     def _drop(self, reason: str, detail: str) -> None:
-        setattr(self.stats, reason, getattr(self.stats, reason) + 1)
-        LOG.warning("%s: dropped %s message (%s)", self.name, reason.replace("_", "-"), detail[:200])
+        self.stats.drop(self.name, reason, detail)
