@@ -12,6 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# torchvision imports triton; importing it after Mesa's LLVM-based EGL context exists crashed the process,
+# so every test process imports it before any test renders (whatever order the tests run in).
+import torchvision  # noqa: F401
+
 TinyDataset = Callable[..., Path]
 OfficialEpisode = Callable[..., dict[str, np.ndarray]]
 ARMS = {"unimanual-right": (0,), "unimanual-left": (1,), "bimanual": (0, 1)}
