@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from human2locoman.errors import ConfigError
-from human2locoman.sim.scene import SIZE_COUNT, ObjectSpec, object_body_name
+from human2locoman.sim.scene import SIZE_COUNT, GeomPart, ObjectSpec, Texture, object_body_name
 
 PARK_ORIGIN = (-3.0, -2.5)
 """World xy where unused objects of a set wait, in a row along +y, far behind the embodiment."""
@@ -78,9 +78,43 @@ class Area:
         return bool(np.all(offset <= np.asarray(self.half) - margin))
 
 
+def part_from_dict(raw: Any, where: str) -> GeomPart:
+    """A :class:`GeomPart` from its config entry ``{shape, size, pos?, rpy?, rgba?}``."""
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{where}: expected a mapping with shape and size, got {raw!r}")
+    unknown = set(raw) - {"shape", "size", "pos", "rpy", "rgba"}
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
+    shape = str(raw.get("shape"))
+    if shape not in SIZE_COUNT:
+        raise ConfigError(f"{where}.shape: must be one of {sorted(SIZE_COUNT)}, got {shape!r}")
+    rgba = raw.get("rgba")
+    return GeomPart(
+        shape=shape,  # type: ignore[arg-type]
+        size=config_floats(raw.get("size"), SIZE_COUNT[shape], f"{where}.size"),
+        pos=config_floats(raw.get("pos", (0, 0, 0)), 3, f"{where}.pos"),  # type: ignore[arg-type]
+        rpy=config_floats(raw.get("rpy", (0, 0, 0)), 3, f"{where}.rpy"),  # type: ignore[arg-type]
+        rgba=None if rgba is None else config_floats(rgba, 4, f"{where}.rgba"),  # type: ignore[arg-type]
+    )
+
+
+def texture_from_dict(raw: Any, where: str) -> Texture:
+    """A :class:`Texture` from its config entry ``{kind: checker | gradient | noise, rgb1, rgb2}``."""
+    if not isinstance(raw, dict) or set(raw) != {"kind", "rgb1", "rgb2"}:
+        raise ConfigError(f"{where}: expected {{kind, rgb1, rgb2}}, got {raw!r}")
+    return Texture(
+        kind=str(raw["kind"]),  # type: ignore[arg-type]
+        rgb1=config_floats(raw["rgb1"], 3, f"{where}.rgb1"),  # type: ignore[arg-type]
+        rgb2=config_floats(raw["rgb2"], 3, f"{where}.rgb2"),  # type: ignore[arg-type]
+    )
+
+
 @dataclass(frozen=True)
 class Item:
-    """A graspable object of a task's object set: an :class:`ObjectSpec` without its pose."""
+    """A graspable object of a task's object set: an :class:`ObjectSpec` without its pose.
+
+    ``shape`` / ``size`` are its geom, or with ``parts`` (compound objects) its envelope; ``texture`` its
+    look (see :class:`ObjectSpec`)."""
 
     name: str
     shape: str
@@ -88,15 +122,20 @@ class Item:
     rgba: tuple[float, float, float, float] = (0.8, 0.3, 0.2, 1.0)
     mass: float = 0.05
     friction: float = 1.5
+    parts: tuple[GeomPart, ...] = ()
+    texture: Texture | None = None
 
     def __post_init__(self) -> None:
-        self.spec((0.0, 0.0, 0.0))  # ObjectSpec validates name, shape, size, colour and mass
+        self.spec((0.0, 0.0, 0.0))  # ObjectSpec validates name, shape, size, colour, mass, parts and texture
 
     @classmethod
     def from_dict(cls, raw: dict[str, Any], where: str) -> Item:
-        unknown = set(raw) - {"name", "shape", "size", "rgba", "mass", "friction"}
+        unknown = set(raw) - {"name", "shape", "size", "rgba", "mass", "friction", "parts", "texture"}
         if unknown:
             raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
+        parts = raw.get("parts", [])
+        if not isinstance(parts, list):
+            raise ConfigError(f"{where}.parts: expected a list of geoms, got {parts!r}")
         try:
             return cls(
                 name=str(raw["name"]),
@@ -105,6 +144,8 @@ class Item:
                 rgba=config_floats(raw.get("rgba", (0.8, 0.3, 0.2, 1.0)), 4, f"{where}.rgba"),  # type: ignore[arg-type]
                 mass=float(raw.get("mass", 0.05)),
                 friction=float(raw.get("friction", 1.5)),
+                parts=tuple(part_from_dict(part, f"{where}.parts[{i}]") for i, part in enumerate(parts)),
+                texture=None if raw.get("texture") is None else texture_from_dict(raw["texture"], f"{where}.texture"),
             )
         except KeyError as missing:
             raise ConfigError(f"{where}: missing key {missing}") from None
@@ -121,6 +162,8 @@ class Item:
             mass=self.mass,
             rgba=self.rgba,
             friction=self.friction,
+            parts=self.parts,
+            texture=self.texture,
         )
 
     @property
