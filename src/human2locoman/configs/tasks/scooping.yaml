@@ -13,16 +13,18 @@ shovels:
   - {name: green_shovel, shape: box, size: [0.08, 0.025, 0.005], rgba: [0.2, 0.65, 0.3, 1],  mass: 0.06, friction: 1.0}
   - {name: blue_shovel,  shape: box, size: [0.085, 0.024, 0.005], rgba: [0.2, 0.35, 0.85, 1], mass: 0.06, friction: 1.0}
   - {name: red_shovel,   shape: box, size: [0.078, 0.027, 0.005], rgba: [0.85, 0.2, 0.2, 1],  mass: 0.06, friction: 1.0}
-  # out of distribution: a wide, short scoop in black
-  - {name: wide_scoop,   shape: box, size: [0.07, 0.034, 0.006], rgba: [0.1, 0.1, 0.12, 1],  mass: 0.07, friction: 1.0}
+  # out of distribution: a wide, short scoop in black with a checker print
+  - {name: wide_scoop,   shape: box, size: [0.07, 0.034, 0.006], rgba: [0.1, 0.1, 0.12, 1],  mass: 0.07, friction: 1.0,
+                   texture: {kind: checker, rgb1: [0.1, 0.1, 0.12], rgb2: [0.75, 0.75, 0.2]}}
 
 litter:
   - {name: grey_clump,   shape: box,     size: [0.012, 0.012, 0.01], rgba: [0.6, 0.6, 0.58, 1], mass: 0.01}
   - {name: beige_clump,  shape: sphere,  size: [0.012],              rgba: [0.85, 0.78, 0.6, 1], mass: 0.01}
   - {name: white_clump,  shape: box,     size: [0.014, 0.01, 0.009], rgba: [0.95, 0.95, 0.92, 1], mass: 0.01}
   - {name: tan_clump,    shape: cylinder, size: [0.012, 0.009],      rgba: [0.75, 0.6, 0.4, 1], mass: 0.01}
-  # out of distribution: a dark capsule pellet
-  - {name: dark_pellet,  shape: capsule, size: [0.009, 0.006],       rgba: [0.25, 0.15, 0.1, 1], mass: 0.01}
+  # out of distribution: a dark, speckled capsule pellet
+  - {name: dark_pellet,  shape: capsule, size: [0.009, 0.006],       rgba: [0.25, 0.15, 0.1, 1], mass: 0.01,
+                   texture: {kind: noise, rgb1: [0.25, 0.15, 0.1], rgb2: [0.7, 0.6, 0.5]}}
 
 sets:
   robot: {shovels: [green_shovel], litter: [grey_clump, beige_clump]}

@@ -17,8 +17,9 @@ shoes:
   - {name: blue_runner,   size: [0.085, 0.032, 0.026], rgba: [0.2, 0.35, 0.85, 1], mass: 0.15, friction: 0.6}
   - {name: white_loafer,  size: [0.078, 0.029, 0.022], rgba: [0.92, 0.92, 0.9, 1], mass: 0.12, friction: 0.6}
   - {name: green_trainer, size: [0.082, 0.031, 0.03],  rgba: [0.25, 0.7, 0.3, 1], mass: 0.15, friction: 0.6}
-  # out of distribution: a high boot (taller, shorter) in another colour and a glossy finish
-  - {name: brown_boot,    size: [0.07, 0.034, 0.045], rgba: [0.45, 0.28, 0.12, 1], mass: 0.2, friction: 0.8}
+  # out of distribution: a high boot (taller, shorter) in another colour, with a grained leather texture
+  - {name: brown_boot,    size: [0.07, 0.034, 0.045], rgba: [0.45, 0.28, 0.12, 1], mass: 0.2, friction: 0.8,
+                   texture: {kind: noise, rgb1: [0.45, 0.28, 0.12], rgb2: [0.25, 0.14, 0.05]}}
 
 sets:
   robot: [red_sneaker, blue_runner]

@@ -28,12 +28,17 @@ toys:
   - {name: olive_cylinder,  shape: cylinder, size: [0.016, 0.014],        rgba: [0.5, 0.5, 0.1, 1]}
   - {name: salmon_brick,    shape: box,      size: [0.015, 0.022, 0.013], rgba: [0.98, 0.55, 0.45, 1]}
   - {name: violet_capsule,  shape: capsule,  size: [0.015, 0.006],        rgba: [0.6, 0.4, 0.95, 1]}
-  # out of distribution: other shapes (flat, tall, large), colours and two-tone-free "texture" by finish
-  - {name: flat_tile,       shape: box,      size: [0.022, 0.022, 0.008], rgba: [0.3, 0.9, 0.6, 1]}
-  - {name: tall_post,       shape: cylinder, size: [0.011, 0.03],         rgba: [0.95, 0.2, 0.55, 1]}
-  - {name: big_ball,        shape: sphere,   size: [0.022],               rgba: [0.98, 0.98, 0.4, 1]}
-  - {name: long_bar,        shape: box,      size: [0.011, 0.032, 0.011], rgba: [0.2, 0.2, 0.7, 0.85]}
-  - {name: chunky_capsule,  shape: capsule,  size: [0.017, 0.005],        rgba: [0.4, 0.25, 0.05, 1]}
+  # out of distribution: other shapes (flat, tall, large), colours and textures
+  - {name: flat_tile,       shape: box,      size: [0.022, 0.022, 0.008], rgba: [0.3, 0.9, 0.6, 1],
+                     texture: {kind: checker, rgb1: [0.3, 0.9, 0.6], rgb2: [0.1, 0.3, 0.2]}}
+  - {name: tall_post,       shape: cylinder, size: [0.011, 0.03],         rgba: [0.95, 0.2, 0.55, 1],
+                     texture: {kind: gradient, rgb1: [0.95, 0.2, 0.55], rgb2: [0.3, 0.1, 0.6]}}
+  - {name: big_ball,        shape: sphere,   size: [0.022],               rgba: [0.98, 0.98, 0.4, 1],
+                     texture: {kind: noise, rgb1: [0.98, 0.98, 0.4], rgb2: [0.6, 0.3, 0.1]}}
+  - {name: long_bar,        shape: box,      size: [0.011, 0.032, 0.011], rgba: [0.2, 0.2, 0.7, 0.85],
+                     texture: {kind: checker, rgb1: [0.2, 0.2, 0.7], rgb2: [0.9, 0.9, 0.9]}}
+  - {name: chunky_capsule,  shape: capsule,  size: [0.017, 0.005],        rgba: [0.4, 0.25, 0.05, 1],
+                     texture: {kind: noise, rgb1: [0.4, 0.25, 0.05], rgb2: [0.85, 0.7, 0.4]}}
 
 sets:
   robot: [red_cube, blue_ball, green_cylinder, yellow_brick, orange_capsule,
