@@ -29,10 +29,10 @@ def teleport(env: H2LEnv, name: str, position: np.ndarray, rpy: tuple[float, flo
     mujoco.mj_forward(env.model, env.data)
 
 
-def mouth(plan, cup) -> np.ndarray:  # type: ignore[no-untyped-def]
-    """``(3,)`` where the ball rests on ``cup`` standing at its episode pose."""
+def inside(task: Pouring, plan, cup) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """``(3,)`` where the ball rests on the bottom of ``cup`` standing at its episode pose."""
     pose = plan.object_poses[cup.name]
-    return np.array([pose[0], pose[1], pose[2] + cup.half_height + plan.targets["ball"].radius])
+    return np.array([pose[0], pose[1], pose[2] + task.cavities[cup.name].floor_z + plan.targets["ball"].radius])
 
 
 @pytest.mark.parametrize("body", ["human", "locoman"])
@@ -50,7 +50,7 @@ def test_every_seed_places_two_cups_apart_with_the_ball_in_the_source(body: str)
             )
         gap = np.linalg.norm(plan.object_poses[right.name][:2] - plan.object_poses[left.name][:2])
         assert gap >= right.radius + left.radius
-        assert np.allclose(plan.object_poses[plan.targets["ball"].name][:3], mouth(plan, source))
+        assert np.allclose(plan.object_poses[plan.targets["ball"].name][:3], inside(task, plan, source))
         again = task.sample_episode(seed)
         assert all(np.array_equal(again.object_poses[k], v) for k, v in plan.object_poses.items())
 
@@ -66,13 +66,14 @@ def test_object_sets_and_config_errors() -> None:
         Pouring(
             {**config, "sets": {"robot": {"cups": ["red_cup"], "balls": ["orange_ball"]}}}, "human", "bimanual", "robot"
         )
-    with pytest.raises(ConfigError, match="must be a cylinder"):
-        Pouring(
-            {**config, "cups": [{"name": "red_cup", "shape": "box", "size": [0.1, 0.1, 0.1]}]},
-            "human",
-            "bimanual",
-            "robot",
-        )
+    for cup, match in (
+        ({"shape": "box", "size": [0.1, 0.1, 0.1]}, "must be a cylinder"),
+        ({"size": [0.03, 0.04], "wall": 0.02}, r"cups\[0\]: hollow cylinder"),
+        ({"size": [0.03, 0.04], "wall": "thin"}, r"cups\[0\]: wall and bottom"),
+        ({"size": [0.03, 0.04], "parts": []}, r"cups\[0\]: a cup is a mapping"),
+    ):
+        with pytest.raises(ConfigError, match=match):
+            Pouring({**config, "cups": [{"name": "red_cup", **cup}]}, "human", "bimanual", "robot")
 
 
 @pytest.mark.parametrize("body", ["human", "locoman"])
@@ -89,13 +90,15 @@ def test_detector_scores_a_teleported_pour_and_not_a_spill(body: str) -> None:
         env.step(idle)
         monitor.update(*task.conditions(env, plan))
     assert monitor.result().score == 0 and task.ball_in(env, source, ball) and not task.ball_in(env, receiver, ball)
+    resting = env.data.xpos[env.model.body(object_body_name(ball.name)).id]
+    assert resting == pytest.approx(inside(task, plan, source), abs=0.003), "the ball rests on the source's bottom"
 
     def held() -> None:
         for hand in ("right", "left"):
             teleport(env, plan.targets[hand].name, grasp_point(env, hand))
 
     held()
-    teleport(env, ball.name, mouth(plan, source) + np.array([0.0, 0.0, 0.3]))
+    teleport(env, ball.name, inside(task, plan, source) + np.array([0.0, 0.0, 0.3]))
     spilled = task.monitor()
     spilled.update(*task.conditions(env, plan))
     assert spilled.result().score == 1 and "pour" in spilled.result().explanation
@@ -105,7 +108,7 @@ def test_detector_scores_a_teleported_pour_and_not_a_spill(body: str) -> None:
     monitor.update(*task.conditions(env, plan))
     for cup in (source, receiver):
         teleport(env, cup.name, plan.object_poses[cup.name][:3])
-    teleport(env, ball.name, mouth(plan, receiver))
+    teleport(env, ball.name, inside(task, plan, receiver))
     for _ in range(20):
         env.step(idle)
         monitor.update(*task.conditions(env, plan))
@@ -116,14 +119,28 @@ def test_detector_scores_a_teleported_pour_and_not_a_spill(body: str) -> None:
     held()
     tipped.update(*task.conditions(env, plan))
     teleport(env, receiver.name, plan.object_poses[receiver.name][:3])
-    teleport(env, ball.name, mouth(plan, receiver))
+    teleport(env, ball.name, inside(task, plan, receiver))
     tipped.update(*task.conditions(env, plan))
     teleport(
         env,
         source.name,
-        plan.object_poses[source.name][:3] + np.array([0.0, 0.0, source.radius - source.half_height]),
+        plan.object_poses[source.name][:3] + np.array([0.0, 0.0, source.radius - source.half_height + 0.01]),
         (1.57, 0.0, 0.0),
     )
     tipped.update(*task.conditions(env, plan))
     assert tipped.result().done.tolist() == [True, True, False] and tipped.result().score == 2
     env.close()
+
+
+def test_the_cavity_is_the_inside_of_the_hollow_cup() -> None:
+    task = make_task("pouring", "human", "bimanual", object_set="human")
+    assert isinstance(task, Pouring)
+    for cup in task.cups:
+        cavity = task.cavities[cup.name]
+        assert len(cup.parts) > 2 and cup.spec((0.0, 0.0, 0.0)).geoms == cup.parts
+        inner = cup.radius - cavity.wall
+        assert cavity.contains(np.array([0.0, 0.0, cavity.floor_z + 0.001]))
+        assert cavity.contains(np.array([0.98 * inner, 0.0, 0.0]))
+        assert not cavity.contains(np.array([0.5 * (inner + cup.radius), 0.0, 0.0])), "inside the wall is not in"
+        assert not cavity.contains(np.array([0.0, 0.0, cup.half_height + 0.001])), "above the rim is not in"
+        assert not cavity.contains(np.array([0.0, 0.0, cavity.floor_z - 0.001])), "in the bottom is not in"

@@ -1,10 +1,12 @@
 """Pouring (paper Sec. IV-A, Pour-Bi): pick up two cups, pour a ball from one into the other, put both down.
 
 Bimanual only. Two cups of the set stand at random spots of two table areas (the right hand's and the
-left hand's); the ball starts in one of them (the *source*, either hand's), to be poured into the other
-(the *receiver*). Objects are single primitives (:class:`~human2locoman.sim.scene.ObjectSpec` is one geom
-per body), so a cup is a solid cylinder and the ball is *in* a cup when it lies within the cup's radius of
-its axis, no lower than its bottom and at most a ball diameter above its mouth (resting on it).
+left hand's); the ball starts at the bottom of one of them (the *source*, either hand's), to be poured into
+the other (the *receiver*). A cup is hollow: a compound object (a bottom disc and a ring of thin wall boxes,
+:func:`~human2locoman.sim.scene.hollow_cylinder_parts`) inside its envelope cylinder ``size`` (radius, half
+height), with ``wall`` and ``bottom`` thicknesses from its config entry. The ball is *in* a cup when its
+centre is inside the cup's cavity: within the inner radius of the axis, above the bottom's top face and
+below the rim (in the cup's own frame, so a tilted cup still holds it).
 
 Substeps: ``pick_up`` (both cups lifted ``lift`` above their resting height, each within
 ``grasp_distance`` of its hand's grasp point), ``pour`` (the ball in the receiver, not in the source),
@@ -14,12 +16,13 @@ Substeps: ``pick_up`` (both cups lifted ``lift`` above their resting height, eac
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 
 from human2locoman.errors import ConfigError
-from human2locoman.sim.scene import ObjectSpec
+from human2locoman.sim.scene import ObjectSpec, hollow_cylinder_parts
 from human2locoman.tasks.base import (
     Area,
     EpisodePlan,
@@ -34,8 +37,29 @@ from human2locoman.tasks.base import (
 from human2locoman.tasks.shoe_rack import body_rotation
 
 HANDS = ("right", "left")
-MOUTH_MARGIN_M = 0.005
-"""Slack (m) above a ball diameter over the mouth that still counts as in the cup."""
+DEFAULT_WALL_M = 0.003
+DEFAULT_BOTTOM_M = 0.004
+
+
+@dataclasses.dataclass(frozen=True)
+class Cavity:
+    """The inside of a hollow cup of envelope ``radius`` and ``half_height`` (m), ``wall`` and ``bottom`` thick,
+    in the cup's frame (origin at the envelope's centre, z along its axis)."""
+
+    radius: float
+    half_height: float
+    wall: float
+    bottom: float
+
+    def contains(self, local: np.ndarray) -> bool:
+        """Whether the point ``local (3,)`` (cup frame) is inside the cavity."""
+        inside_wall = np.hypot(local[0], local[1]) <= self.radius - self.wall
+        return bool(inside_wall and self.bottom - self.half_height <= local[2] <= self.half_height)
+
+    @property
+    def floor_z(self) -> float:
+        """Height of the bottom's top face in the cup frame (m)."""
+        return self.bottom - self.half_height
 
 
 def _items(config: dict[str, Any], key: str, shape: str) -> dict[str, Item]:
@@ -46,6 +70,32 @@ def _items(config: dict[str, Any], key: str, shape: str) -> dict[str, Item]:
             raise ConfigError(f"{key}[{i}]: must be a {shape}")
         items[item.name] = item
     return items
+
+
+def _cups(config: dict[str, Any]) -> tuple[dict[str, Item], dict[str, Cavity]]:
+    """The hollow cups of the config (``size`` radius + half height, optional ``wall`` and ``bottom``, m) and
+    their cavities, by name."""
+    items, cavities = {}, {}
+    for i, raw in enumerate(config.get("cups", [])):
+        where = f"cups[{i}]"
+        if not isinstance(raw, dict) or "parts" in raw:
+            raise ConfigError(f"{where}: a cup is a mapping with size and wall thickness (its parts follow from them)")
+        fields = dict(raw)
+        try:
+            wall, bottom = float(fields.pop("wall", DEFAULT_WALL_M)), float(fields.pop("bottom", DEFAULT_BOTTOM_M))
+        except (TypeError, ValueError):
+            raise ConfigError(f"{where}: wall and bottom must be numbers (m)") from None
+        item = Item.from_dict({"shape": "cylinder", **fields}, where)
+        if item.shape != "cylinder":
+            raise ConfigError(f"{where}: must be a cylinder")
+        radius, half_height = item.size
+        try:
+            parts = hollow_cylinder_parts(radius, half_height, wall, bottom)
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+        items[item.name] = dataclasses.replace(item, parts=parts)
+        cavities[item.name] = Cavity(radius, half_height, wall, bottom)
+    return items, cavities
 
 
 def _chosen(items: dict[str, Item], names: Any, where: str, least: int) -> tuple[Item, ...]:
@@ -73,7 +123,8 @@ class Pouring(Task):
         if object_set not in sets:
             raise ConfigError(f"pouring: unknown object set {object_set!r} (known: {sorted(sets)})")
         chosen = sets[object_set] or {}
-        self.cups = _chosen(_items(config, "cups", "cylinder"), chosen.get("cups"), f"sets.{object_set}.cups", 2)
+        cups, self.cavities = _cups(config)
+        self.cups = _chosen(cups, chosen.get("cups"), f"sets.{object_set}.cups", 2)
         self.balls = _chosen(_items(config, "balls", "sphere"), chosen.get("balls"), f"sets.{object_set}.balls", 1)
         self.lift = float(config.get("lift", 0.04))
         self.grasp_distance = float(config.get("grasp_distance", 0.08))
@@ -105,8 +156,8 @@ class Pouring(Task):
         return (*self.fixtures, *parked)
 
     def sample_episode(self, seed: int) -> EpisodePlan:
-        """Two cups (one per hand's area) and a ball in the source cup; targets ``right`` / ``left`` (the
-        hands' cups), ``source``, ``receiver`` and ``ball``."""
+        """Two cups (one per hand's area) and a ball resting on the bottom of the source cup; targets ``right``
+        / ``left`` (the hands' cups), ``source``, ``receiver`` and ``ball``."""
         rng = np.random.default_rng(seed)
         cups = [self.cups[i] for i in rng.choice(len(self.cups), size=2, replace=False)]
         ball = self.balls[int(rng.integers(len(self.balls)))]
@@ -115,16 +166,15 @@ class Pouring(Task):
         for cup, (x, y), area in zip(cups, xy, self.areas, strict=True):
             poses[cup.name] = np.array([x, y, area.z + cup.half_height, 0.0, 0.0, 0.0])
         source, receiver = (cups[0], cups[1]) if rng.random() < 0.5 else (cups[1], cups[0])
-        mouth = poses[source.name][2] + source.half_height
-        poses[ball.name] = np.array([*poses[source.name][:2], mouth + ball.radius, 0.0, 0.0, 0.0])
+        floor = poses[source.name][2] + self.cavities[source.name].floor_z
+        poses[ball.name] = np.array([*poses[source.name][:2], floor + ball.radius, 0.0, 0.0, 0.0])
         targets = {"right": cups[0], "left": cups[1], "source": source, "receiver": receiver, "ball": ball}
         return EpisodePlan(seed=seed, object_poses=poses, targets=targets)
 
     def ball_in(self, env: Any, cup: Item, ball: Item) -> bool:
-        """Whether ``ball`` lies in ``cup`` (within its radius of the axis, bottom to a diameter over the mouth)."""
+        """Whether the centre of ``ball`` is inside the cavity of ``cup`` (see :class:`Cavity`)."""
         local = body_rotation(env, cup.name).T @ (body_position(env, ball.name) - body_position(env, cup.name))
-        height = cup.half_height + 2.0 * ball.radius + MOUTH_MARGIN_M
-        return bool(np.hypot(local[0], local[1]) <= cup.radius and -cup.half_height <= local[2] <= height)
+        return self.cavities[cup.name].contains(local)
 
     def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
         targets = plan.targets

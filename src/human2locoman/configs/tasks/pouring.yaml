@@ -1,7 +1,8 @@
 # Pouring (paper Sec. IV-A, Pour-Bi). World frame: origin on the floor below the embodiment at reset,
-# x forward, y left, z up. Cups are upright cylinders (MuJoCo radius + half height), balls are spheres
-# (radius). Each scene has two areas, the right hand's cup first. Add a cup or a ball: append it to
-# `cups` / `balls` and name it in a set.
+# x forward, y left, z up. Cups are hollow: `size` is the outer cylinder (MuJoCo radius + half height),
+# `wall` the side's and `bottom` the base's thickness (m; defaults 0.003 and 0.004); the simulator builds
+# them from a bottom disc and a ring of thin wall boxes. Balls are spheres (radius). Each scene has two
+# areas, the right hand's cup first. Add a cup or a ball: append it to `cups` / `balls` and name it in a set.
 lift: 0.04            # m above its resting height ...
 grasp_distance: 0.08  # ... and at most this far from the hand's grasp point: picked up
 upright_tilt: 0.25    # rad: placed when this upright ...
@@ -14,14 +15,18 @@ cups:
   - {name: yellow_cup, size: [0.027, 0.042], rgba: [0.95, 0.85, 0.15, 1], mass: 0.05}
   - {name: green_cup,  size: [0.029, 0.04],  rgba: [0.25, 0.7, 0.3, 1],   mass: 0.05}
   - {name: pink_cup,   size: [0.028, 0.036], rgba: [0.95, 0.5, 0.7, 1],   mass: 0.05}
-  # out of distribution: a tall narrow glass (translucent) and a wide low mug (dark)
-  - {name: tall_glass, size: [0.024, 0.055], rgba: [0.7, 0.9, 0.95, 0.6], mass: 0.06}
-  - {name: wide_mug,   size: [0.036, 0.032], rgba: [0.12, 0.12, 0.14, 1], mass: 0.07}
+  # out of distribution: other shapes, colours and textures: a tall narrow glass (translucent, gradient),
+  # a wide low mug (dark, speckled)
+  - {name: tall_glass, size: [0.025, 0.055], rgba: [0.7, 0.9, 0.95, 0.6], mass: 0.06, wall: 0.0025,
+     texture: {kind: gradient, rgb1: [0.75, 0.95, 1.0], rgb2: [0.35, 0.6, 0.8]}}
+  - {name: wide_mug,   size: [0.036, 0.032], rgba: [0.12, 0.12, 0.14, 1], mass: 0.07, wall: 0.004, bottom: 0.006,
+     texture: {kind: noise, rgb1: [0.12, 0.12, 0.14], rgb2: [0.7, 0.65, 0.55]}}
 
 balls:
   - {name: orange_ball, size: [0.02], rgba: [1.0, 0.55, 0.1, 1],  mass: 0.0027, friction: 0.8}
   - {name: white_ball,  size: [0.02], rgba: [0.97, 0.97, 0.97, 1], mass: 0.0027, friction: 0.8}
-  - {name: green_ball,  size: [0.017], rgba: [0.3, 0.9, 0.3, 1],  mass: 0.0035, friction: 0.8}
+  - {name: green_ball,  size: [0.017], rgba: [0.3, 0.9, 0.3, 1],  mass: 0.0035, friction: 0.8,
+     texture: {kind: checker, rgb1: [0.3, 0.9, 0.3], rgb2: [0.95, 0.95, 0.95]}}
 
 sets:
   robot: {cups: [red_cup, blue_cup, white_cup], balls: [orange_ball]}
