@@ -70,6 +70,27 @@ def test_chunks_execute_in_order_and_replan_every_k() -> None:
     np.testing.assert_allclose(policy.observations[1]["proprio"]["gripper"][0], chunk_value(0, 2))
 
 
+def test_images_are_asked_for_only_before_a_replanning_tick() -> None:
+    embodiment = default_registry()[UNI]
+
+    class Recording(KinematicRobot):
+        def __init__(self) -> None:
+            super().__init__(embodiment)
+            self.asked: list[bool] = []
+
+        def step(self, command: np.ndarray, *, images: bool = True) -> dict:
+            self.asked.append(images)
+            return super().step(command, images=images)
+
+    robot = Recording()
+    runner = PolicyRunner(FakePolicy(horizon=4), robot, embodiment, RunnerConfig(replan_every=3, background=False))
+    runner.reset(0)
+    for _ in range(9):
+        runner.tick()
+    # tick t's observation feeds the request of tick t + 1, made when (t + 1) % 3 == 0
+    assert robot.asked == [(t + 1) % 3 == 0 for t in range(9)]
+
+
 def test_a_chunk_that_runs_out_holds_the_last_target() -> None:
     policy = FakePolicy(horizon=3)
     runner = make_runner(policy, replan_every=5, background=False)

@@ -96,6 +96,25 @@ def test_the_same_seed_gives_the_same_rollout(name: str) -> None:
     assert not np.array_equal(first[0]["proprio"]["body"], other[0]["proprio"]["body"]), "reset is not randomised"
 
 
+def test_a_step_without_images_renders_nothing_and_changes_no_physics() -> None:
+    def rollout(images: bool) -> tuple[list[dict], dict]:
+        env = make_env("locoman_unimanual_right")
+        env.reset(seed=5)
+        observations = [env.step(wiggle(env, k), images=images)[0] for k in range(3)]
+        last = env.step(wiggle(env, 3))[0]
+        env.close()
+        return observations, last
+
+    blind, blind_last = rollout(images=False)
+    seeing, seeing_last = rollout(images=True)
+    assert all(obs["images"] == {} for obs in blind) and all(set(obs["images"]) == {"main", "wrist"} for obs in seeing)
+    for a, b in zip(blind, seeing, strict=True):
+        for key in a["proprio"]:
+            assert np.array_equal(a["proprio"][key], b["proprio"][key]), f"proprio/{key} depends on rendering"
+    for view in ("main", "wrist"):
+        assert np.array_equal(blind_last["images"][view], seeing_last["images"][view])
+
+
 @pytest.mark.parametrize("name", ["human_unimanual_left", "locoman_bimanual"])
 def test_eef_to_body_is_consistent_with_body_and_eef(name: str) -> None:
     env = make_env(name)

@@ -179,10 +179,11 @@ class BridgeRobot:
     def default_command(self) -> np.ndarray:
         return self._default.copy()
 
-    def step(self, command: np.ndarray) -> Observation:
+    def step(self, command: np.ndarray, *, images: bool = True) -> Observation:
         """Read the newest observation (the previous one, counted in ``stale_ticks``, when none arrived),
         then send ``command (20,)`` clipped and smoothed, without waiting. While blind (no observation for
-        ``observation_timeout_s``, counted in ``blind_ticks``) nothing is sent: the robot holds."""
+        ``observation_timeout_s``, counted in ``blind_ticks``) nothing is sent: the robot holds. The robot's
+        images arrive anyway, so ``images`` changes nothing."""
         if self._latest is None:
             raise RuntimeError("call reset() first")
         if not self._drain():

@@ -11,8 +11,10 @@ One :meth:`PolicyRunner.tick` per control step ``t``, with ``o_t`` the robot's n
 3. the target of step ``t``: the newest chunk covering ``t``, or the temporal ensemble of all chunks
    covering ``t`` (``ensemble_decay``). When no chunk covers ``t`` (the first chunk is not in yet, the
    chunk ran out before the next arrived, ``k > h``) the runner **holds the last target**.
-4. ``robot.step(target)``: the robot applies its safety filter and smoothing (the simulated LocoMan in
-   ``set_target``; the bridge robot clips and smooths, the real stack runs the safety checks).
+4. ``robot.step(target, images=...)``: the robot applies its safety filter and smoothing (the simulated
+   LocoMan in ``set_target``; the bridge robot clips and smooths, the real stack runs the safety checks).
+   Images are asked for only when the next tick re-plans, so the simulation renders its cameras once per
+   ``k`` steps instead of every step.
 
 Chunks become 20-value commands with the embodiment's action masks: used dims from the chunk, the others
 keep the held command (e.g. body xyz of a unimanual robot, everything of the idle arm).
@@ -226,7 +228,8 @@ class PolicyRunner:
             self.stats.held_ticks += 1
         else:
             self._target = target
-        self._observation = self.robot.step(self._target.copy())
+        replans_next = (self.step + 1) % self.config.replan_every == 0
+        self._observation = self.robot.step(self._target.copy(), images=replans_next)
         self.step += 1
         self.stats.ticks += 1
         return self._target.copy()

@@ -170,11 +170,12 @@ class RolloutSession:
     def run(self, job: RolloutJob, record_frames: bool = False) -> RolloutOutcome:
         """The rollout of ``job``; ``record_frames`` renders the third-person view after every step."""
         from human2locoman.deploy.runner import PolicyRunner, RunnerConfig
+        from human2locoman.teleop.robots import EnvRobot
 
         task, env = self._scene(SPLITS[job.split])
         policy, embodiment, chunk_size = self._policy(job.path)
         plan = task.sample_episode(job.seed)
-        robot = _PlacedRobot(env, plan.object_poses)
+        robot = EnvRobot(env, plan.object_poses)  # the env is the session's: not closed here
         replan = self.config.replan_every or chunk_size
         runner_config = RunnerConfig(
             fps=self.config.fps, replan_every=replan, ensemble_decay=self.config.ensemble_decay, background=False
@@ -242,30 +243,3 @@ def load_inference(path: Path, mode: str, device: str = "cpu") -> tuple[Any, Any
     meta = check_checkpoint(path, mode)
     inference = load_deployable(path, robot_embodiment_name(mode), device)
     return inference, inference.embodiment, int(meta.chunk_size)
-
-
-class _PlacedRobot:
-    """``teleop.robots.EnvRobot`` whose reset places the episode's objects (``EnvRobot.reset`` takes none)."""
-
-    def __init__(self, env: Any, object_poses: dict[str, np.ndarray]) -> None:
-        from human2locoman.teleop.robots import EnvRobot
-
-        self._robot = EnvRobot(env)
-        self.env = env
-        self.object_poses = object_poses
-
-    def reset(self, seed: int) -> dict[str, Any]:
-        observation, _ = self.env.reset(seed=seed, options={"object_poses": self.object_poses})
-        return dict(observation)
-
-    def default_command(self) -> np.ndarray:
-        return self._robot.default_command()
-
-    def step(self, command: np.ndarray) -> dict[str, Any]:
-        return self._robot.step(command)
-
-    def accepted_command(self) -> np.ndarray:
-        return self._robot.accepted_command()
-
-    def close(self) -> None:
-        """The env belongs to the session, which closes it."""

@@ -170,9 +170,13 @@ class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
         self._steps = 0
         return self.observation(), self._info(0)
 
-    def step(self, command: np.ndarray) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+    def step(
+        self, command: np.ndarray, *, images: bool = True
+    ) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         """Track ``command (20,)`` for one data step (``physics_hz / fps`` physics steps).
 
+        ``images=False`` skips rendering the cameras (the observation's ``images`` is empty): rendering is
+        about half of a step's CPU time, and a chunked policy only looks every ``k`` steps.
         ``info``: ``time`` (s), ``physics_steps``, ``embodiment`` and, for the robot, ``safety`` (the
         safety filter's report on this command; a rejected command leaves the previous one tracked)."""
         target = np.asarray(command, dtype=np.float64)
@@ -188,18 +192,16 @@ class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
         info = self._info(substeps)
         if report is not None:
             info["safety"] = report
-        return self.observation(), 0.0, False, truncated, info
+        return self.observation(images=images), 0.0, False, truncated, info
 
-    def observation(self) -> dict[str, Any]:
-        """The schema's modalities for this embodiment, now."""
+    def observation(self, *, images: bool = True) -> dict[str, Any]:
+        """The schema's modalities for this embodiment, now (``images=False``: no camera rendered)."""
         state = self.agent.state()
         body = np.asarray(state.body, dtype=np.float64)
         eef = np.asarray(state.eef, dtype=np.float64)
-        images = {"main": self.cameras.main(self.data)}
-        if self.embodiment.has_image("wrist"):
-            images["wrist"] = self.cameras.wrist(self.data, self.active_arms[0])
+        views = self._images() if images else {}
         return {
-            "images": images,
+            "images": views,
             "proprio": {
                 "body": body,
                 "eef": eef,
@@ -210,6 +212,12 @@ class H2LEnv(gym.Env[dict[str, Any], np.ndarray]):
                 key: np.asarray(getattr(state, key), dtype=np.float64) for key in OTHER_BY_BODY[self.config.embodiment]
             },
         }
+
+    def _images(self) -> dict[str, np.ndarray]:
+        images = {"main": self.cameras.main(self.data)}
+        if self.embodiment.has_image("wrist"):
+            images["wrist"] = self.cameras.wrist(self.data, self.active_arms[0])
+        return images
 
     def render(self) -> np.ndarray:
         """``(H, W, 3)`` uint8 third-person view."""

@@ -108,7 +108,7 @@ class Demonstrator:
 
         env, task, recorder = self.env, self.task, self.recorder
         plan = task.sample_episode(seed)
-        robot = _PlacedEnvRobot(env, plan.object_poses)
+        robot = EnvRobot(env, plan.object_poses)
         observation = robot.reset(seed)
         operator = make_operator(task, plan, env)
         mapper: Any = HumanMapper() if self.config.body == "human" else RobotMapper(self.config.mode)  # type: ignore[arg-type]
@@ -138,19 +138,6 @@ class Demonstrator:
 
     def close(self) -> None:
         self.env.close()
-
-
-class _PlacedEnvRobot(EnvRobot):
-    """An ``EnvRobot`` whose reset places the episode's objects (``EnvRobot.reset`` passes no options)."""
-
-    def __init__(self, env: Any, object_poses: dict[str, np.ndarray]) -> None:
-        super().__init__(env)
-        self.object_poses = object_poses
-
-    def reset(self, seed: int) -> dict[str, Any]:
-        observation, _ = self.env.reset(seed=seed, options={"object_poses": self.object_poses})
-        self._accepted = self.default_command()
-        return dict(observation)
 
 
 def dataset_presets() -> dict[str, dict[str, Any]]:

@@ -33,8 +33,11 @@ class Robot(Protocol):
         """``(20,)`` the command that holds the reset pose: the mapping's ``p0``."""
         ...
 
-    def step(self, command: np.ndarray) -> Observation:
-        """Track ``command (20,)`` for one tick (or keep the previous one if it is unsafe); the new observation."""
+    def step(self, command: np.ndarray, *, images: bool = True) -> Observation:
+        """Track ``command (20,)`` for one tick (or keep the previous one if it is unsafe); the new observation.
+
+        ``images=False`` tells the robot the caller will not look at this observation's images: a robot that
+        renders them (the simulation) may leave ``images`` empty; one that receives them anyway ignores it."""
         ...
 
     def accepted_command(self) -> np.ndarray:
@@ -46,20 +49,24 @@ class Robot(Protocol):
 
 class EnvRobot:
     """:class:`Robot` over the simulation env (``sim.env.H2LEnv``): its agent runs the safety checks, the
-    smoothing and the whole-body controller on every command and reports the command it accepted."""
+    smoothing and the whole-body controller on every command and reports the command it accepted.
 
-    def __init__(self, env: Any) -> None:
+    ``object_poses``: ``{name: (6,) xyz + rpy}`` where each reset places the task's free objects (a task's
+    ``EpisodePlan.object_poses``; empty: where the scene put them)."""
+
+    def __init__(self, env: Any, object_poses: dict[str, np.ndarray] | None = None) -> None:
         self.env = env
+        self.object_poses = dict(object_poses or {})
 
     def reset(self, seed: int) -> Observation:
-        observation, _ = self.env.reset(seed=seed)
+        observation, _ = self.env.reset(seed=seed, options={"object_poses": self.object_poses})
         return dict(observation)
 
     def default_command(self) -> np.ndarray:
         return np.asarray(self.env.default_command(), dtype=np.float64)
 
-    def step(self, command: np.ndarray) -> Observation:
-        observation, *_ = self.env.step(command)
+    def step(self, command: np.ndarray, *, images: bool = True) -> Observation:
+        observation, *_ = self.env.step(command, images=images)
         return dict(observation)
 
     def accepted_command(self) -> np.ndarray:
@@ -101,7 +108,7 @@ class KinematicRobot:
     def default_command(self) -> np.ndarray:
         return self._reset_command.copy()
 
-    def step(self, command: np.ndarray) -> Observation:
+    def step(self, command: np.ndarray, *, images: bool = True) -> Observation:
         self._command = np.asarray(command, dtype=np.float64).copy()
         return self._observation()
 
