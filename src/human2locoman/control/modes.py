@@ -29,6 +29,13 @@ BIMANUAL_PITCH = -0.9
 SITTING_HIND_LEG = (0.0, -0.58, -2.7)
 SITTING_FRONT_LEG = (0.0, 0.2, -1.0)
 TORSO_RPY_RANGE = (0.40, 0.25, 0.40)
+UNIMANUAL_RIGHT_TORSO_ENVELOPE = ((-0.40, 0.40), (-0.25, 0.196), (-0.350, 0.40))
+"""Torso (roll, pitch, yaw) commands (rad, one axis at a time, unified frame) that the safety filter accepts in
+unimanual-right with the gripper held at its nominal pose: roll and nose-up pitch reach the reference ranges;
+nose-down pitch stops at 0.196 rad, where the lifted leg's gripper reaches the height of the hip's roll axis
+(manipulability of the leg's 3x3 Jacobian falls to the 0.0026 threshold: ``singular_right``); yaw toward the
+lifted side stops at 0.350 rad, where the lifted leg's hip reaches its 0.863 rad limit (``joint_limit``).
+Unimanual-left mirrors it (roll and yaw bounds swap sign)."""
 
 
 @dataclass(frozen=True)
@@ -95,6 +102,16 @@ def mode_spec(mode: str) -> ModeSpec:
             (0.0, BIMANUAL_PITCH, 0.0), 0.0, False,
         )  # fmt: skip
     raise ConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+
+
+def torso_envelope(mode: str) -> tuple[tuple[float, float], ...]:
+    """``((low, high) roll, pitch, yaw)``: the reachable torso command per axis of a unimanual ``mode``."""
+    if mode == "unimanual-right":
+        return UNIMANUAL_RIGHT_TORSO_ENVELOPE
+    if mode == "unimanual-left":
+        (roll, pitch, yaw) = UNIMANUAL_RIGHT_TORSO_ENVELOPE
+        return ((-roll[1], -roll[0]), pitch, (-yaw[1], -yaw[0]))
+    raise ConfigError(f"the torso envelope is defined for the unimanual modes, got {mode!r}")
 
 
 @dataclass(frozen=True)
