@@ -1,9 +1,17 @@
 """Inference latency of one action chunk and parameter counts per part; prints a markdown section.
 
-MXT (paper defaults), LocoMan unimanual-right, chunk 60, batch 1: ``InferencePolicy.predict_chunk``
-end to end (raw uint8 images at the recorded 480x1280 / 480x640, resized, normalised; physical units
-out), median of ``--runs`` calls after warm-up, fp32 vs bf16 autocast, channels_last off / on, at
-the small training size (main 120x320 + wrist 120x160) and at the full size (480x1280 + 480x640).
+MXT (paper defaults: BatchNorm backbones, eval mode), LocoMan unimanual-right, chunk 60, batch 1, end to
+end (uint8 frames in, preprocessing, physical units out), at the small training size (main 120x320 +
+wrist 120x160) and at the full size (480x1280 + 480x640). Small-size frames arrive either at the model's
+size (as the simulation renders them: no resize) or raw at 480x1280 / 480x640 (resized). Two paths:
+
+* ``InferencePolicy.predict_chunk``: its inference copy (BatchNorm folded, channels_last; bf16 = the
+  ResNet-18s in bfloat16, the rest fp32);
+* ``eager``: the same preprocessing, then the trained policy itself in eval mode (channels_last on, bf16 =
+  autocast over the whole model), as ``predict_chunk`` ran before the inference copy.
+
+Every round times one call of every variant in turn (so machine load hits all alike); median and p90 of
+``--runs`` rounds after ``--warmup`` rounds.
 
     .venv/bin/python benchmarks/bench_inference.py --runs 20
 """
@@ -11,11 +19,15 @@ the small training size (main 120x320 + wrist 120x160) and at the full size (480
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import os
 import platform
 import statistics
 import sys
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -23,19 +35,25 @@ import torch
 from human2locoman.data import representation
 from human2locoman.data.statistics import ModalityStats, Statistics
 from human2locoman.embodiments import default_registry
-from human2locoman.policy.inference import InferencePolicy
+from human2locoman.policy.base import Policy
+from human2locoman.policy.inference import InferencePolicy, Observation
 from human2locoman.policy.registry import available_policies, build_policy
 
 EMBODIMENT = "locoman_unimanual_right"
 CHUNK = 60
-SIZES = {"small": {"main": (120, 320), "wrist": (120, 160)}, "full": {"main": (480, 1280), "wrist": (480, 640)}}
+RAW = {"main": (480, 1280), "wrist": (480, 640)}
+SIZES = {"small": {"main": (120, 320), "wrist": (120, 160)}, "full": RAW}
 REFERENCE_MS = {"small": 86, "full": 658}
 GOAL_MS = {"small": 30, "full": 300}
-VARIANTS = (  # (backbone_norm, channels_last, precisions)
-    ("group", False, ("fp32", "bf16")),
-    ("group", True, ("fp32", "bf16")),
-    ("frozen_batch", True, ("fp32", "bf16")),
-)
+
+
+@dataclass
+class Variant:
+    size: str
+    frames: str
+    path: str
+    precision: str
+    call: Callable[[], object]
 
 
 def identity_statistics() -> Statistics:
@@ -48,12 +66,9 @@ def identity_statistics() -> Statistics:
     return Statistics({EMBODIMENT: stats}, std_floor=1e-2)
 
 
-def observation(rng: np.random.Generator) -> dict[str, dict[str, np.ndarray]]:
+def observation(rng: np.random.Generator, sizes: dict[str, tuple[int, int]]) -> dict[str, dict[str, np.ndarray]]:
     return {
-        "images": {
-            "main": rng.integers(0, 256, (480, 1280, 3), dtype=np.uint8),
-            "wrist": rng.integers(0, 256, (480, 640, 3), dtype=np.uint8),
-        },
+        "images": {view: rng.integers(0, 256, (*size, 3), dtype=np.uint8) for view, size in sizes.items()},
         "proprio": {
             "body": rng.normal(size=6) * 0.1,
             "eef": rng.normal(size=12) * 0.1,
@@ -63,39 +78,78 @@ def observation(rng: np.random.Generator) -> dict[str, dict[str, np.ndarray]]:
     }
 
 
-def latency_ms(runner: InferencePolicy, obs: dict, runs: int, warmup: int) -> tuple[float, float, float]:
-    """Median and p90 wall-clock ms, and median CPU ms of this process, of one ``predict_chunk``."""
-    for _ in range(warmup):
-        runner.predict_chunk(obs)
-    wall, cpu = [], []
-    for _ in range(runs):
-        start, start_cpu = time.perf_counter(), time.process_time()
-        runner.predict_chunk(obs)
-        wall.append((time.perf_counter() - start) * 1e3)
-        cpu.append((time.process_time() - start_cpu) * 1e3)
-    return statistics.median(wall), float(np.percentile(wall, 90)), statistics.median(cpu)
+def eager_chunk(runner: InferencePolicy, policy: Policy, obs: Observation, bf16: bool) -> dict[str, np.ndarray]:
+    """``predict_chunk`` with the trained policy itself (eval mode, autocast when bf16) instead of the copy."""
+    batch = runner.preprocess(obs)
+    bf16_autocast = torch.autocast("cpu", dtype=torch.bfloat16) if bf16 else contextlib.nullcontext()
+    with torch.inference_mode(), bf16_autocast:
+        predictions = policy.predict(EMBODIMENT, batch)
+    return {m: runner.postprocess(m, p[0].float().numpy()) for m, p in predictions.items()}
 
 
-def report(rows: list, counts: dict[str, dict[str, int]], args: argparse.Namespace, load_before: float) -> str:
+def variants(rng: np.random.Generator) -> list[Variant]:
+    embodiment = default_registry()[EMBODIMENT]
+    stats = identity_statistics()
+    raw = observation(rng, RAW)
+    out = []
+    for size, sizes in SIZES.items():
+        torch.manual_seed(0)
+        policy = build_policy(
+            "mxt", {"channels_last": True}, embodiments=[embodiment], image_sizes=sizes, chunk_size=CHUNK
+        ).eval()
+        frames = {"raw 480x1280 resized": raw}
+        if size == "small":
+            frames = {"at model size": {**raw, "images": observation(rng, sizes)["images"]}, **frames}
+        for precision in ("fp32", "bf16"):
+            bf16 = precision == "bf16"
+            runner = InferencePolicy(policy, stats, EMBODIMENT, sizes, bf16=bf16)
+            for frame_name, obs in frames.items():
+                eager = functools.partial(eager_chunk, runner, policy, obs, bf16)
+                out.append(Variant(size, frame_name, "eager", precision, eager))
+                out.append(
+                    Variant(size, frame_name, "predict_chunk", precision, functools.partial(runner.predict_chunk, obs))
+                )
+    return out
+
+
+def latencies(runs: list[Variant], rounds: int, warmup: int) -> list[tuple[float, float, float]]:
+    """Per variant: median and p90 wall-clock ms, median CPU ms of this process; rounds interleave variants."""
+    wall: list[list[float]] = [[] for _ in runs]
+    cpu: list[list[float]] = [[] for _ in runs]
+    for round_index in range(warmup + rounds):
+        for i, variant in enumerate(runs):
+            start, start_cpu = time.perf_counter(), time.process_time()
+            variant.call()
+            if round_index >= warmup:
+                wall[i].append((time.perf_counter() - start) * 1e3)
+                cpu[i].append((time.process_time() - start_cpu) * 1e3)
+    return [
+        (statistics.median(w), float(np.percentile(w, 90)), statistics.median(c))
+        for w, c in zip(wall, cpu, strict=True)
+    ]
+
+
+def report(runs: list[Variant], times: list, counts: dict, args: argparse.Namespace, load_before: float) -> str:
     cpu = platform.processor() or platform.machine()
-    runs, warmup = args.runs, args.warmup
     lines = [
         f"Machine: {cpu}, {os.cpu_count()} logical CPUs, torch {torch.__version__} with {args.threads} thread(s), "
         f"Python {platform.python_version()}, load average {load_before:.1f} before / {os.getloadavg()[0]:.1f} after.",
-        f"Command: `.venv/bin/python benchmarks/bench_inference.py --runs {runs} --threads {args.threads}`.",
-        f"MXT (paper defaults), {EMBODIMENT}, chunk {CHUNK}, batch 1: `InferencePolicy.predict_chunk` end to end "
-        f"(raw 480x1280 + 480x640 uint8 in, resized; physical units out), median and p90 of {runs} calls "
-        f"after {warmup} warm-up calls.",
+        f"Command: `.venv/bin/python benchmarks/bench_inference.py --runs {args.runs} --threads {args.threads}`.",
+        f"MXT (paper defaults, BatchNorm backbones), {EMBODIMENT}, chunk {CHUNK}, batch 1, end to end; "
+        f"median and p90 of {args.runs} interleaved rounds after {args.warmup} warm-up rounds. `eager` = the "
+        "trained policy itself (channels_last, bf16 autocast); `predict_chunk` = its inference copy "
+        "(BatchNorm folded, channels_last, bf16 = ResNet-18s in bf16).",
         "",
-        "| image size (main + wrist) | backbone norm | precision | channels_last | median ms | p90 ms "
-        "| CPU ms | goal ms | reference ms |",
+        "| model size (main + wrist) | frames | path | precision | median ms | p90 ms | CPU ms | goal ms "
+        "| reference ms |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for size_name, sizes, norm, precision, channels_last, median, p90, cpu_ms in rows:
+    for v, (median, p90, cpu_ms) in zip(runs, times, strict=True):
+        sizes = SIZES[v.size]
         shape = f"{sizes['main'][0]}x{sizes['main'][1]} + {sizes['wrist'][0]}x{sizes['wrist'][1]}"
         lines.append(
-            f"| {shape} | {norm} | {precision} | {'on' if channels_last else 'off'} | {median:.1f} | {p90:.1f} "
-            f"| {cpu_ms:.1f} | {GOAL_MS[size_name]} | {REFERENCE_MS[size_name]} |"
+            f"| {shape} | {v.frames} | {v.path} | {v.precision} | {median:.1f} | {p90:.1f} | {cpu_ms:.1f} "
+            f"| {GOAL_MS[v.size]} | {REFERENCE_MS[v.size]} |"
         )
     parts = sorted({p for c in counts.values() for p in c})
     lines += [
@@ -113,30 +167,19 @@ def report(rows: list, counts: dict[str, dict[str, int]], args: argparse.Namespa
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=20)
-    parser.add_argument("--warmup", type=int, default=5)
+    parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    torch.manual_seed(0)
-    embodiment = default_registry()[EMBODIMENT]
-    obs = observation(np.random.default_rng(0))
-    stats = identity_statistics()
     load_before = os.getloadavg()[0]
-    rows = []
-    for size_name, sizes in SIZES.items():
-        for norm, channels_last, precisions in VARIANTS:
-            options = {"channels_last": channels_last, "backbone_norm": norm}
-            policy = build_policy("mxt", options, embodiments=[embodiment], image_sizes=sizes, chunk_size=CHUNK)
-            for precision in precisions:
-                runner = InferencePolicy(policy, stats, EMBODIMENT, sizes, bf16=precision == "bf16")
-                times = latency_ms(runner, obs, args.runs, args.warmup)
-                rows.append((size_name, sizes, norm, precision, channels_last, *times))
+    runs = variants(np.random.default_rng(0))
+    times = latencies(runs, args.runs, args.warmup)
+    embodiment = default_registry()[EMBODIMENT]
     counts = {}
     for name in available_policies():
         policy = build_policy(name, {}, embodiments=[embodiment], image_sizes=SIZES["small"], chunk_size=CHUNK)
         counts[name] = policy.parameter_counts()
-
-    sys.stdout.write(report(rows, counts, args, load_before))
+    sys.stdout.write(report(runs, times, counts, args, load_before))
     return 0
 
 

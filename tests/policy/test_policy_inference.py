@@ -86,7 +86,7 @@ def test_postprocess_inverts_the_dataset_normalisation(runner: InferencePolicy) 
     np.testing.assert_allclose(runner.postprocess("eef", normalized), raw, atol=1e-5)
 
 
-def test_bf16_autocast_runs(make_policy: Callable) -> None:
+def test_bf16_backbones_run(make_policy: Callable) -> None:
     policy = make_policy("mxt", [NAME])
     fp32 = InferencePolicy(policy, _statistics(), NAME, IMAGE_SIZES)
     bf16 = InferencePolicy(policy, _statistics(), NAME, IMAGE_SIZES, bf16=True)

@@ -19,6 +19,7 @@ from human2locoman.data.statistics import Statistics
 from human2locoman.data.transforms import normalize_image, resize
 from human2locoman.errors import DataError
 from human2locoman.policy.base import Policy
+from human2locoman.policy.optimize import inference_copy
 
 Observation = Mapping[str, Mapping[str, np.ndarray]]
 """``{"images": {view: (H, W, 3) uint8}, "proprio": {modality: (raw_dim,)}}``, raw xyz + rpy."""
@@ -28,8 +29,10 @@ class InferencePolicy:
     """``predict_chunk(observation) -> {modality: (h, raw_dim)}`` for one embodiment of a policy.
 
     Only the embodiment's action modalities are returned; their unused raw dims (for example a
-    unimanual robot's idle arm) are 0. ``bf16`` runs the model under bfloat16 autocast. The policy is
-    moved to ``device`` and put in eval mode.
+    unimanual robot's idle arm) are 0. The model that runs is an eval-mode copy of ``policy`` on
+    ``device`` with its BatchNorm folded into the convolutions (``policy.optimize.inference_copy``);
+    ``bf16`` runs its ResNet-18 backbones in bfloat16, the rest in float32. ``policy`` itself is left
+    as it is. Frames already at the model's image size are not resized.
     """
 
     def __init__(
@@ -42,7 +45,7 @@ class InferencePolicy:
         bf16: bool = False,
     ) -> None:
         policy.check_embodiment(embodiment)
-        self.policy = policy.to(device).eval()
+        self.policy = inference_copy(policy, device, bf16)
         self.statistics = statistics
         self.embodiment = policy.embodiments[embodiment]
         self.device = torch.device(device)
@@ -102,8 +105,7 @@ class InferencePolicy:
     def predict_chunk(self, observation: Observation) -> dict[str, np.ndarray]:
         """``{modality: (h, raw_dim)}`` float64 in physical units (xyz + rpy per pose block)."""
         batch = self.preprocess(observation)
-        with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
-            predictions = self.policy.predict(self.embodiment.name, batch)
+        predictions = self.policy.predict(self.embodiment.name, batch)
         return {m: self.postprocess(m, p[0].float().cpu().numpy()) for m, p in predictions.items()}
 
     def postprocess(self, modality: str, normalized: np.ndarray) -> np.ndarray:

@@ -6,6 +6,7 @@ Shapes: ``B`` batch, ``Q`` query tokens, ``N`` context tokens, ``C`` hidden widt
 from __future__ import annotations
 
 import math
+import typing
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Literal
@@ -13,6 +14,7 @@ from typing import Literal
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
+from torch.nn.utils.fusion import fuse_conv_bn_weights
 
 from human2locoman.errors import ConfigError, DataError
 
@@ -94,7 +96,37 @@ def _norm_layer(norm: BackboneNorm) -> Callable[[int], nn.Module]:
     return nn.BatchNorm2d
 
 
-def resnet18_features(norm: BackboneNorm = "batch", pretrained: str | None = None) -> nn.Sequential:
+class ResNet18Features(nn.Sequential):
+    """torchvision's ResNet-18 without pooling and classifier (its children, same state-dict keys)."""
+
+    def fold_batchnorm(self) -> None:
+        """Fold every eval-mode BatchNorm into the convolution it follows, in place (for inference only).
+
+        The folded convolution computes ``bn(conv(x))`` in one step; a GroupNorm backbone is left as it is.
+        """
+        from torchvision.models.resnet import BasicBlock
+        from torchvision.ops import FrozenBatchNorm2d
+
+        if self.training:
+            raise RuntimeError("fold_batchnorm needs the backbone in eval mode (it uses the running statistics)")
+        pairs: list[tuple[nn.Module, str, str]] = [(self, "0", "1")]
+        for block in self.modules():
+            if isinstance(block, BasicBlock):
+                pairs += [(block, "conv1", "bn1"), (block, "conv2", "bn2")]
+                if block.downsample is not None:
+                    pairs.append((block.downsample, "0", "1"))
+        for parent, conv_name, norm_name in pairs:
+            norm = getattr(parent, norm_name)
+            if isinstance(norm, nn.BatchNorm2d | FrozenBatchNorm2d):
+                conv = getattr(parent, conv_name)
+                mean, var = typing.cast(Tensor, norm.running_mean), typing.cast(Tensor, norm.running_var)
+                conv.weight, conv.bias = fuse_conv_bn_weights(
+                    conv.weight, conv.bias, mean, var, norm.eps, norm.weight, norm.bias
+                )
+                setattr(parent, norm_name, nn.Identity())
+
+
+def resnet18_features(norm: BackboneNorm = "batch", pretrained: str | None = None) -> ResNet18Features:
     """ResNet-18 without pooling and classifier: ``(B, 3, H, W)`` -> ``(B, 512, ceil(H/32), ceil(W/32))``.
 
     Built with ``weights=None`` (nothing is downloaded); ``pretrained`` is a LOCAL torchvision state dict
@@ -115,7 +147,7 @@ def resnet18_features(norm: BackboneNorm = "batch", pretrained: str | None = Non
             raise DataError(
                 pretrained, f"not a ResNet-18 state dict (missing {missing[:3]}, unexpected {unexpected[:3]})"
             )
-    return nn.Sequential(*list(net.children())[:-2])
+    return ResNet18Features(*list(net.children())[:-2])
 
 
 def _load_state_dict(path: Path) -> dict[str, Tensor]:
