@@ -14,8 +14,10 @@ from human2locoman.training.config import train_config
 
 def test_presets_are_valid_and_grow_from_smoke_to_full() -> None:
     sizes = [PLANS[name].robot_sets[-1] for name in ("smoke", "quick", "full")]
-    assert sizes == sorted(sizes) and len(set(sizes)) == 3
-    assert PLANS["full"].robot_sets == (20, 40)  # the paper's TC-Uni smaller and larger sets
+    assert sizes == sorted(sizes) and sizes[0] < sizes[1]
+    # the paper's TC-Uni smaller and larger sets: demonstrations are cheap, training steps are what quick cuts
+    assert PLANS["full"].robot_sets == PLANS["quick"].robot_sets == (20, 40)
+    assert PLANS["quick"].train_steps < 60_000 and PLANS["quick"].lr_scale > 1
     assert PLANS["full"].rollouts == 24 and PLANS["full"].ood_rollouts == 12
 
 
@@ -71,3 +73,17 @@ def test_training_preset_of_every_model_stage_and_family(model: str, training: s
             assert config.data["image_sizes"]["main"] == [60, 160]
         if training == "full":
             assert config.data["chunk_size"] == 60  # the paper's TC-Uni chunk
+
+
+def test_quick_runs_scale_every_learning_rate_and_apply_the_plan_overrides(tmp_path) -> None:
+    from human2locoman.experiment.run import Experiment, run_config
+
+    plan = get_plan("quick")
+    experiment = Experiment(plan, "toy_collection", "unimanual-right", tmp_path / "exp")
+    for model, stage in (("mxt", "pretrain"), ("mxt", "scratch"), ("hit", "scratch")):
+        preset = train_config(training_preset(model, stage, "toy_collection", "unimanual-right", "quick"))
+        config = run_config(experiment, model, stage)
+        assert config.optimizer.lr == pytest.approx(preset.optimizer.lr * plan.lr_scale)
+        assert config.steps == plan.train_steps and config.precision == "bf16" and config.channels_last
+    unscaled = Experiment(get_plan("smoke"), "toy_collection", "unimanual-right", tmp_path / "smoke")
+    assert run_config(unscaled, "mxt", "scratch").optimizer.lr == pytest.approx(5e-5)

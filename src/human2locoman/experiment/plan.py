@@ -54,7 +54,9 @@ class ExperimentPlan:
     ``training``: the training preset family (``<model>-smoke``, ``<model>-quick`` or the task's paper preset);
     ``train_steps``: None keeps the preset's steps; ``rollouts`` / ``ood_rollouts`` per checkpoint;
     ``max_steps``: control steps per rollout at ``fps``; ``videos``: filmed in-distribution rollouts per
-    checkpoint; ``workers``: processes for collection and evaluation.
+    checkpoint; ``workers``: processes for collection and evaluation; ``lr_scale``: every training preset's
+    learning rate times this (the paper's ratios between methods and stages kept; a short run needs a larger
+    step than the paper's 60k); ``train_overrides``: ``key=value`` settings of every training run.
     """
 
     name: str
@@ -70,6 +72,8 @@ class ExperimentPlan:
     videos: int = 1
     workers: int = 1
     full_resolution: bool = False
+    lr_scale: float = 1.0
+    train_overrides: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.human_episodes < 2:
@@ -91,6 +95,12 @@ class ExperimentPlan:
             raise ConfigError(f"experiment plan {self.name}: rollouts and ood_rollouts must be >= 0, not both 0")
         if self.max_steps < 1 or not self.fps > 0:
             raise ConfigError(f"experiment plan {self.name}: max_steps and fps must be positive")
+        if not (self.lr_scale > 0 and self.lr_scale < float("inf")):
+            raise ConfigError(f"experiment plan {self.name}: lr_scale must be a positive number, got {self.lr_scale}")
+        if any("=" not in item for item in self.train_overrides):
+            raise ConfigError(
+                f"experiment plan {self.name}: train_overrides must be key=value, got {self.train_overrides}"
+            )
         if self.videos < 0 or self.workers < 1:
             raise ConfigError(f"experiment plan {self.name}: videos must be >= 0 and workers >= 1")
 
@@ -118,6 +128,8 @@ class ExperimentPlan:
             "videos": self.videos,
             "workers": self.workers,
             "full_resolution": self.full_resolution,
+            "lr_scale": self.lr_scale,
+            "train_overrides": list(self.train_overrides),
         }
 
 
@@ -135,8 +147,9 @@ PLANS = {
         train_steps=2, rollouts=1, ood_rollouts=1, max_steps=12, videos=1,
     ),
     "quick": ExperimentPlan(
-        "quick", human_episodes=60, robot_sets=(10, 20), training="quick", train_steps=300, rollouts=8,
-        ood_rollouts=4, max_steps=300, videos=1, workers=2,
+        "quick", human_episodes=100, robot_sets=(20, 40), training="quick", train_steps=500, rollouts=16,
+        ood_rollouts=8, max_steps=300, videos=2, workers=2, lr_scale=4.0,
+        train_overrides=("precision=bf16", "channels_last=true"),
     ),
     "full": ExperimentPlan(
         "full", human_episodes=300, robot_sets=(20, 40), training="full", rollouts=24, ood_rollouts=12,

@@ -23,10 +23,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from human2locoman.errors import ConfigError, DataError
 from human2locoman.experiment.plan import ExperimentPlan, Method, check_mode
+
+if TYPE_CHECKING:
+    from human2locoman.training.config import TrainConfig
 
 LOG = logging.getLogger(__name__)
 PLAN_FILE = "plan.json"
@@ -35,7 +38,9 @@ RESULT_FILE = "result.json"
 EVAL_DIR = "eval"
 ROBOT_SEED_OFFSET = 100_000
 """Robot demonstrations use seeds from ``seed + ROBOT_SEED_OFFSET``, apart from the human ones."""
-DATA_KEYS = ("human_episodes", "robot_sets", "training", "train_steps", "fps", "full_resolution")
+DATA_KEYS = (
+    "human_episodes", "robot_sets", "training", "train_steps", "fps", "full_resolution", "lr_scale", "train_overrides",
+)  # fmt: skip
 TASK_PRESETS = {"shoe_rack": {"bimanual": "shoe_rack_bimanual"}}
 """Task -> mode -> the name of its paper training preset, where it is not the task's own name."""
 
@@ -257,19 +262,27 @@ def training_preset(model: str, stage: str, task: str, mode: str, training: str)
     return raw if stage == "scratch" else deep_merge(raw, resolve(f"_stage_{stage}"))
 
 
-def _train(experiment: Experiment, model: str, stage: str, data: Path, run_dir: Path, init: Path | None = None) -> None:
+def run_config(experiment: Experiment, model: str, stage: str, init: Path | None = None) -> TrainConfig:
+    """The ``TrainConfig`` of one training run: the family's preset, the plan's steps, lr scale and overrides."""
     from human2locoman.training.config import apply_overrides, train_config
-    from human2locoman.training.trainer import Trainer
 
     raw = training_preset(model, stage, experiment.task, experiment.mode, experiment.plan.training)
-    overrides = [f"seed={experiment.seed}"]
-    steps = experiment.plan.train_steps
+    plan = experiment.plan
+    lr = float(raw["optimizer"]["lr"]) * plan.lr_scale
+    overrides = [f"seed={experiment.seed}", f"optimizer.lr={lr:.6g}", *plan.train_overrides]
+    steps = plan.train_steps
     if steps is not None:
         overrides.append(f"steps={steps}")
         overrides += [f"{key}={min(int(raw.get(key, steps)), steps)}" for key in ("eval_every", "checkpoint_every")]
     if init is not None:
         overrides.append(f"init.checkpoint={best_checkpoint(init)}")
-    config = train_config(apply_overrides(raw, overrides))
+    return train_config(apply_overrides(raw, overrides))
+
+
+def _train(experiment: Experiment, model: str, stage: str, data: Path, run_dir: Path, init: Path | None = None) -> None:
+    from human2locoman.training.trainer import Trainer
+
+    config = run_config(experiment, model, stage, init)
     if run_dir.exists():
         shutil.rmtree(run_dir)  # an unfinished run (no result.json) starts over
     result = Trainer(config, [data], run_dir, progress=experiment.progress).fit()
