@@ -264,3 +264,25 @@ def test_augmentation_keeps_size_and_range() -> None:
     np.testing.assert_array_equal(out, augmentation(frame, np.random.default_rng(1)))
     np.testing.assert_array_equal(normalize_image(frame), normalize_image(frame.astype(np.float32)))
     assert not Augmentation().enabled and augmentation.enabled
+
+
+def test_the_dataset_sent_to_loader_workers_holds_no_torch_tensor(tmp_path: Path) -> None:
+    """Each tensor in a worker's pickled dataset costs a shared-memory file descriptor; 100+ episodes of
+    per-episode tensors exceeded the forkserver's limit ("too many fds")."""
+    import io
+    import pickle
+
+    loaders = build_loaders([write(tmp_path / "robot", episodes=3)], config(), batch_size=2, num_workers=0, seed=0)
+
+    class TensorCounter(pickle.Pickler):
+        tensors = 0
+
+        def reducer_override(self, obj: object) -> object:
+            if isinstance(obj, torch.Tensor):
+                TensorCounter.tensors += 1
+            return NotImplemented
+
+    TensorCounter(io.BytesIO()).dump(loaders.train_dataset)
+    assert TensorCounter.tensors == 0
+    sample = loaders.train_dataset[0]
+    assert sample["mask.obs.eef"].dtype == torch.bool and sample["mask.action.gripper"].shape == (2,)

@@ -185,7 +185,9 @@ class EpisodeDataset(Dataset[dict[str, torch.Tensor]]):
         self._starts = self._ends - lengths
         self.keys = tuple(self.records[0].vectors)
         self._vectors = {key: self._normalized(key, statistics) for key in self.keys}
-        self._masks = [{key: torch.from_numpy(r.masks[key].copy()) for key in self.keys} for r in self.records]
+        # numpy, not torch: a DataLoader worker receives the dataset pickled, and every torch tensor in it
+        # travels as one shared-memory file descriptor (hundreds of episodes exceed the forkserver's limit)
+        self._masks = [{key: np.array(r.masks[key], dtype=bool) for key in self.keys} for r in self.records]
 
     def _normalized(self, key: str, statistics: Statistics) -> np.ndarray:
         """``(N_frames, D)`` float32 over all records: normalised with their embodiment's stats, masked dims 0."""
@@ -230,7 +232,7 @@ class EpisodeDataset(Dataset[dict[str, torch.Tensor]]):
             sample[key] = torch.from_numpy(values[start + t].copy() if key.startswith("obs.") else values[rows])
         sample["is_pad"] = torch.from_numpy(steps >= length)
         for key, mask in self._masks[episode].items():
-            sample[f"mask.{key}"] = mask
+            sample[f"mask.{key}"] = torch.from_numpy(mask.copy())
         sample["episode"] = torch.tensor(episode, dtype=torch.int64)
         sample["frame"] = torch.tensor(t, dtype=torch.int64)
         return sample
