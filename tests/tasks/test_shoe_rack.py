@@ -52,13 +52,15 @@ def in_line(task: ShoeRack, plan, index: int, dx: float = 0.0, yaw: float = 0.0)
 def test_every_seed_places_the_shoes_on_their_levels_out_of_line_and_apart(body: str, mode: str) -> None:
     task = make_task("shoe_rack", body, mode)
     assert isinstance(task, ShoeRack)
-    rack, low_y, high_y = task.rack, *task.y_range
+    rack = task.rack
     for seed in range(150):
         plan = task.sample_episode(seed)
         shoes = plan.targets["shoes"]
         assert {s.name for s in shoes} <= set(plan.object_poses) and len({s.name[:-5] for s in shoes}) <= 2
         boxes = []
-        for index, (shoe, line, level) in enumerate(zip(shoes, plan.targets["line_x"], itertools.cycle(task.levels))):
+        for index, (shoe, line, level, (low_y, high_y)) in enumerate(
+            zip(shoes, plan.targets["line_x"], itertools.cycle(task.levels), itertools.cycle(task.y_ranges))
+        ):
             pose = plan.object_poses[shoe.name]
             extents = footprint_extents(shoe, pose[5])
             assert pose[2] == pytest.approx(level + shoe.half_height)
@@ -76,7 +78,9 @@ def test_every_seed_places_the_shoes_on_their_levels_out_of_line_and_apart(body:
         assert all(np.array_equal(again.object_poses[k], v) for k, v in plan.object_poses.items())
     if mode == "unimanual-left":
         right = make_task("shoe_rack", body, "unimanual-right")
-        assert task.y_range == pytest.approx((-right.y_range[1], -right.y_range[0]))  # type: ignore[attr-defined]
+        assert task.rack.center_y == pytest.approx(-right.rack.center_y)  # type: ignore[attr-defined]
+        for (low, high), (right_low, right_high) in zip(task.y_ranges, right.y_ranges, strict=True):  # type: ignore[attr-defined]
+            assert (low, high) == pytest.approx((-right_high, -right_low))
 
 
 def test_object_sets_follow_the_paper_protocol() -> None:
@@ -149,4 +153,22 @@ def test_bimanual_taps_into_line_with_the_partner() -> None:
     assert turned.done.tolist() == [True, False] and turned.score == 1
     solved = rollout(task, env, plan, idle, 8, in_line(task, plan, 0, dx=0.005))
     assert solved.success and solved.score == 3
+    env.close()
+
+
+@pytest.mark.parametrize("mode", ["unimanual-right", "unimanual-left"])
+def test_robot_scene_leaves_the_resting_gripper_clear_of_the_shoes(mode: str) -> None:
+    """The three-legged robot's gripper rests in front of the rack, beside the low shoe that sticks out."""
+    task = make_task("shoe_rack", "locoman", mode)
+    env = H2LEnv(EnvConfig.quick("locoman", mode, objects=task.objects()), render_mode=None)
+    for seed in range(8):
+        plan = task.sample_episode(seed)
+        env.reset(seed=seed, options={"object_poses": plan.object_poses})
+        for _ in range(10):
+            env.step(env.default_command(), images=False)
+        for shoe in plan.targets["shoes"]:
+            moved = np.linalg.norm(
+                env.data.xpos[env.model.body(object_body_name(shoe.name)).id] - plan.object_poses[shoe.name][:3]
+            )
+            assert moved < 0.003, (seed, shoe.name, moved)
     env.close()

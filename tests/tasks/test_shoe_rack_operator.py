@@ -1,4 +1,5 @@
-"""The scripted shoe-rack demonstrator: taps shoes into line through the human's teleoperation path."""
+"""The scripted shoe-rack demonstrators: tap shoes into line through the teleoperation path (human: eq. 3;
+LocoMan: eq. 1, safety filter and whole-body controller)."""
 
 from __future__ import annotations
 
@@ -9,11 +10,15 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from human2locoman.errors import ConfigError
 from human2locoman.sim.env import EnvConfig, H2LEnv
+from human2locoman.tasks.base import TaskResult
 from human2locoman.tasks.collect import CollectConfig, Demonstrator
-from human2locoman.tasks.operators.shoe_rack import shoe_rack_operator
+from human2locoman.tasks.operators import make_operator
+from human2locoman.tasks.operators.shoe_rack import LeaningRig, PokingOperator
 from human2locoman.tasks.registry import make_task
+from human2locoman.teleop.mapping import RobotMapper
+from human2locoman.teleop.robots import EnvRobot
+from human2locoman.teleop.xr import UnifiedFrame
 
 
 @pytest.fixture
@@ -38,11 +43,34 @@ def test_bimanual_operator_taps_the_shoe_into_line_and_replays(demonstrator) -> 
     assert again.steps == outcomes[0].steps and np.array_equal(again.result.flags, outcomes[0].result.flags)
 
 
-def test_operator_refuses_the_robot() -> None:
-    task = make_task("shoe_rack", "locoman", "bimanual")
-    env = H2LEnv(EnvConfig.quick("locoman", "bimanual", objects=task.objects()), render_mode=None)
-    plan = task.sample_episode(0)
-    env.reset(seed=0, options={"object_poses": plan.object_poses})
-    with pytest.raises(ConfigError, match="human"):
-        shoe_rack_operator(task, plan, env)  # type: ignore[arg-type]
+def robot_demonstration(mode: str, seed: int) -> tuple[TaskResult, PokingOperator, np.ndarray]:
+    """One LocoMan demonstration as ``h2l collect scripted`` runs it (XR frame -> unified frame -> eq. 1 ->
+    EnvRobot), without images; its result, operator and ``(T, 6)`` accepted torso commands."""
+    task = make_task("shoe_rack", "locoman", mode)
+    env = H2LEnv(EnvConfig.quick("locoman", mode, objects=task.objects()), render_mode=None)
+    plan = task.sample_episode(seed)
+    robot = EnvRobot(env, plan.object_poses)
+    robot.reset(seed)
+    operator = make_operator(task, plan, env)
+    mapper = RobotMapper(mode)  # type: ignore[arg-type]
+    first = operator.frame(0.0)
+    unified = UnifiedFrame.from_head(first.head)
+    mapper.reset(robot.default_command(), unified.apply(first))
+    monitor, torso = task.monitor(), []
+    for k in range(int(np.ceil(operator.duration_s * env.config.fps))):
+        robot.step(mapper(unified.apply(operator.frame(k / env.config.fps))), images=False)
+        torso.append(robot.accepted_command()[:6])
+        monitor.update(*task.conditions(env, plan))
     env.close()
+    return monitor.result(), operator, np.array(torso)
+
+
+@pytest.mark.parametrize(("mode", "seed"), [("unimanual-right", 3), ("unimanual-left", 7)])
+def test_robot_operator_pushes_taps_and_moves_to_the_lower_level(mode: str, seed: int) -> None:
+    result, operator, torso = robot_demonstration(mode, seed)
+    assert result.success and result.score == 5, result.explanation
+    assert isinstance(operator.rig, LeaningRig) and not operator.jobs
+    inward = 1.0 if mode == "unimanual-right" else -1.0
+    assert torso[:, 0].max() > 0.02 and (inward * torso[:, 5]).max() > 0.05  # leans in and turns inward
+    flags = result.flags.astype(int)
+    assert np.all(np.diff(flags, axis=0) >= 0) and flags[:, 0].argmax() < flags[:, 2].argmax() < flags[:, 3].argmax()

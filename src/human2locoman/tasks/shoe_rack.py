@@ -8,7 +8,8 @@ edge. Shoes are boxes; the config lists pairs (``<pair>_left`` / ``<pair>_right`
   slightly out of line. Substeps: ``push`` (the high shoe at most ``push_distance`` out of line),
   ``tap_high`` (it is in line), ``transfer`` (the hand's grasp point less than ``transfer_height`` above
   the lower level, in front of the rack), ``tap_low`` (the low shoe in line). The right-hand layout is
-  given; the left mirrors it.
+  given (the high shoe's footprint within the lateral range ``y``, the low one's within ``y_low``, default
+  ``y``); the left mirrors it, rack included.
 * Bimanual: a pair side by side on one level, one shoe in line, the other sticking out. Substeps: ``push``
   (its front at most ``push_distance`` out of line with its partner's), ``tap`` (it is in line with its
   partner).
@@ -18,7 +19,7 @@ edge. Shoes are boxes; the config lists pairs (``<pair>_left`` / ``<pair>_right`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -197,18 +198,22 @@ class ShoeRack(Task):
         where = f"scenes.{body}.{key}"
         layout = scenes[body][key]
         self.rack = Rack.from_dict(layout.get("rack", {}), f"{where}.rack")
-        self.y_range = _pair(layout.get("y", (-self.rack.half_width, self.rack.half_width)), f"{where}.y")
-        if mode == "unimanual-left":
-            self.y_range = (2 * self.rack.center_y - self.y_range[1], 2 * self.rack.center_y - self.y_range[0])
+        y_range = _pair(layout.get("y", (-self.rack.half_width, self.rack.half_width)), f"{where}.y")
         self.levels: tuple[float, ...]
+        self.y_ranges: tuple[tuple[float, float], ...]
         if mode == "bimanual":
             self.levels = (self.rack.level(int(layout.get("level", -1)), f"{where}.level"),)
+            self.y_ranges = (y_range,)
         else:
             high = self.rack.level(int(layout.get("high", -1)), f"{where}.high")
             low = self.rack.level(int(layout.get("low", -1)), f"{where}.low")
             if low >= high:
                 raise ConfigError(f"{where}: the low level must be below the high one")
             self.levels = (high, low)
+            self.y_ranges = (y_range, _pair(layout.get("y_low", y_range), f"{where}.y_low"))
+        if mode == "unimanual-left":
+            self.rack = replace(self.rack, center_y=-self.rack.center_y)
+            self.y_ranges = tuple((-high_y, -low_y) for low_y, high_y in self.y_ranges)
 
     @property
     def shoes(self) -> tuple[Item, ...]:
@@ -240,7 +245,10 @@ class ShoeRack(Task):
             order = pair
             outs = (rng.uniform(*self.out_range), rng.uniform(*self.tap_out_range))
             yaws = (self._turn(rng), self._turn(rng))
-            ys = tuple(self._lateral(rng, shoe, yaw) for shoe, yaw in zip(order, yaws, strict=True))
+            ys = tuple(
+                self._lateral(rng, shoe, yaw, y_range)
+                for shoe, yaw, y_range in zip(order, yaws, self.y_ranges, strict=True)
+            )
             levels = self.levels
         for shoe, out, yaw, y, z in zip(order, outs, yaws, ys, levels, strict=True):
             poses[shoe.name] = np.array([self.line_x(shoe) - out, y, z + shoe.half_height, 0.0, 0.0, yaw])
@@ -250,11 +258,12 @@ class ShoeRack(Task):
     def _turn(self, rng: np.random.Generator) -> float:
         return float(rng.choice((-1.0, 1.0)) * rng.uniform(*self.yaw_range))
 
-    def _lateral(self, rng: np.random.Generator, shoe: Item, yaw: float) -> float:
+    def _lateral(self, rng: np.random.Generator, shoe: Item, yaw: float, y_range: tuple[float, float]) -> float:
+        """A centre y that keeps the footprint of ``shoe`` at ``yaw`` inside ``y_range``."""
         ey = footprint_extents(shoe, yaw)[1]
-        low, high = self.y_range[0] + ey, self.y_range[1] - ey
+        low, high = y_range[0] + ey, y_range[1] - ey
         if low > high:
-            raise ConfigError(f"shoe_rack: shoe {shoe.name} does not fit in y range {self.y_range}")
+            raise ConfigError(f"shoe_rack: shoe {shoe.name} does not fit in y range {y_range}")
         return float(rng.uniform(low, high))
 
     def _side_by_side(
@@ -263,10 +272,10 @@ class ShoeRack(Task):
         """Lateral positions whose footprints (at ``yaws``) keep at least 2 cm apart."""
         extents = [footprint_extents(s, yaw)[1] for s, yaw in zip(shoes, yaws, strict=True)]
         for _ in range(PLACEMENT_TRIES):
-            ys = tuple(self._lateral(rng, s, yaw) for s, yaw in zip(shoes, yaws, strict=True))
+            ys = tuple(self._lateral(rng, s, yaw, self.y_ranges[0]) for s, yaw in zip(shoes, yaws, strict=True))
             if abs(ys[0] - ys[1]) >= extents[0] + extents[1] + 0.02:
                 return ys
-        raise ConfigError(f"shoe_rack: no room for two shoes side by side in y range {self.y_range}")
+        raise ConfigError(f"shoe_rack: no room for two shoes side by side in y range {self.y_ranges[0]}")
 
     def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
         shoes, lines = plan.targets["shoes"], plan.targets["line_x"]

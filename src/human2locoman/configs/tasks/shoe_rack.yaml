@@ -38,11 +38,12 @@ scenes:
       level: 1
       y: [-0.23, 0.23]
   locoman:
-    unimanual:  # a low rack: the robot reaches the levels by torso articulation
-      rack: {front_x: 0.56, half_width: 0.24, depth: 0.22, levels: [0.04, 0.19, 0.34]}
+    unimanual:  # a low rack in the three-legged robot's reach; it leans in and turns toward it to tap
+      rack: {front_x: 0.55, center_y: -0.1, half_width: 0.24, depth: 0.22, levels: [0.1, 0.18, 0.3]}
       high: 1
       low: 0
-      y: [-0.22, 0.02]
+      y: [-0.22, -0.04]     # the gripper reaches the high level only to the right of the body ...
+      y_low: [-0.1, 0.05]   # ... the lower one further in (and its resting place is beside that)
     bimanual:  # the shoes' toes at the grippers' height
       rack: {front_x: 0.7, half_width: 0.26, depth: 0.22, levels: [0.1, 0.25]}
       level: 1
