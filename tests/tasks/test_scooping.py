@@ -17,7 +17,7 @@ from human2locoman.sim.env import EnvConfig, H2LEnv
 from human2locoman.sim.scene import object_body_name
 from human2locoman.tasks.base import grasp_point
 from human2locoman.tasks.registry import load_config, make_task
-from human2locoman.tasks.scooping import Scooping
+from human2locoman.tasks.scooping import Scooping, blade
 from human2locoman.tasks.shoe_rack import footprint_extents
 
 CASES = list(itertools.product(("human", "locoman"), ("unimanual-right", "unimanual-left")))
@@ -105,7 +105,8 @@ def test_detector_scores_a_teleported_scoop_and_not_a_miss(body: str, mode: str)
         held = grasp_point(env, task.hand) + np.array([0.0, 0.0, 0.04])
         teleport(env, shovel.name, held)
         monitor.update(*task.conditions(env, plan))
-        teleport(env, clump.name, held + np.array([0.0, 0.0, shovel.size[2] + clump.half_height]))
+        on_blade = task.blade_pose(env, shovel)[:3, 3] + np.array([0.0, 0.0, blade(shovel).size[2] + clump.half_height])
+        teleport(env, clump.name, on_blade)
         assert task.on_shovel(env, shovel, clump)
         monitor.update(*task.conditions(env, plan))
         teleport(env, shovel.name, tilt_at, (0.9, 0.0, 0.0))

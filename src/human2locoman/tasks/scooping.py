@@ -1,14 +1,14 @@
 """Scooping (paper Sec. IV-A, Scoop-Uni): grasp a shovel, scoop litter from a box, tilt, dump into a bin, put back.
 
 Unimanual. A shovel of the set lies in its rest area; one litter clump of the set lies at a random spot
-and yaw inside the litter box. Objects are single primitives, so the shovel is a flat box (blade and
-handle in one) and the clump a small primitive. The config gives the right hand's layout; the left
-mirrors it.
+and yaw inside the litter box (within the scene's ``litter_area`` when given). A shovel is a compound
+object whose first part is its blade, a flat box (a single box shovel is all blade); the clump is a small
+primitive. The config gives the right hand's layout; the left mirrors it.
 
 Substeps: ``grasp`` (the shovel lifted ``lift`` above its rest height within ``grasp_distance`` of the
-hand's grasp point), ``scoop`` (the clump lies on the shovel's top face, lifted ``lift`` above its rest
-height), ``tilt`` (the shovel tilted at least ``tilt_angle`` with its centre over the bin), ``dump`` (the
-clump in the bin), ``place_back`` (the shovel in its rest area, flat within ``flat_tilt``, at its rest
+hand's grasp point), ``scoop`` (the clump lies on the blade's top face, lifted ``lift`` above its rest
+height), ``tilt`` (the shovel tilted at least ``tilt_angle`` with its blade's centre over the bin), ``dump``
+(the clump in the bin), ``place_back`` (the shovel in its rest area, flat within ``flat_tilt``, at its rest
 height within ``rest_tolerance`` (so resting, not held up), the clump still in the bin).
 """
 
@@ -19,8 +19,9 @@ from typing import Any
 
 import numpy as np
 
+from human2locoman import geometry
 from human2locoman.errors import ConfigError
-from human2locoman.sim.scene import ObjectSpec
+from human2locoman.sim.scene import GeomPart, ObjectSpec
 from human2locoman.tasks.base import (
     Area,
     EpisodePlan,
@@ -38,6 +39,11 @@ from human2locoman.tasks.toy_collection import Basket
 ON_BLADE_MARGIN_M = 0.01
 """Slack (m) above the clump's height over the blade that still counts as on the shovel."""
 OVER_BIN_MARGIN_M = 0.02
+
+
+def blade(shovel: Item) -> GeomPart:
+    """The blade of ``shovel``: its first part, or the whole box of a single-box shovel."""
+    return shovel.parts[0] if shovel.parts else GeomPart("box", shovel.size)
 
 
 def tilt_of(rotation: np.ndarray) -> float:
@@ -80,8 +86,8 @@ class Scooping(Task):
         chosen = sets[object_set] or {}
         self.shovels = self._chosen(_items(config, "shovels"), chosen.get("shovels"), f"sets.{object_set}.shovels")
         self.litter = self._chosen(_items(config, "litter"), chosen.get("litter"), f"sets.{object_set}.litter")
-        if any(s.shape != "box" for s in self.shovels):
-            raise ConfigError("scooping: shovels are boxes (blade and handle)")
+        if any(s.shape != "box" or blade(s).shape != "box" for s in self.shovels):
+            raise ConfigError("scooping: a shovel's envelope and its blade (its first part) are boxes")
         self.lift = float(config.get("lift", 0.02))
         self.grasp_distance = float(config.get("grasp_distance", 0.11))
         self.tilt_angle = float(config.get("tilt_angle", 0.6))
@@ -109,6 +115,15 @@ class Scooping(Task):
         self.litter_box = Basket.from_dict(scene.get("litter_box", {}), f"{where}.litter_box")
         self.bin = Basket.from_dict(scene.get("bin", {}), f"{where}.bin")
         self.shovel_area = Area.from_dict(scene.get("shovel_area", {}), f"{where}.shovel_area")
+        box = Area(self.litter_box.center, self.litter_box.half, self.litter_box.z)
+        self.litter_area = box
+        if "litter_area" in scene:
+            self.litter_area = replace(Area.from_dict(scene["litter_area"], f"{where}.litter_area"), z=box.z)
+            if not (
+                box.contains(np.asarray(self.litter_area.center))
+                and np.all(np.asarray(self.litter_area.half) <= box.half)
+            ):
+                raise ConfigError(f"{where}.litter_area: must lie inside the litter box")
         self.shovel_yaw = float(scene.get("shovel_yaw", 0.0))
         fixtures = tuple(
             fixture_from_dict(raw, f"{where}.fixtures[{i}]") for i, raw in enumerate(scene.get("fixtures", []))
@@ -116,6 +131,7 @@ class Scooping(Task):
         if mirror:
             self.litter_box, self.bin = self.litter_box.mirrored(), self.bin.mirrored()
             self.shovel_area, self.shovel_yaw = self.shovel_area.mirrored(), -self.shovel_yaw
+            self.litter_area = self.litter_area.mirrored()
             fixtures = tuple(_mirror_y(f) for f in fixtures)
         self.fixtures = (
             *fixtures,
@@ -145,15 +161,23 @@ class Scooping(Task):
             raise ConfigError(f"scooping: shovel {shovel.name} does not fit in its rest area {self.shovel_area}")
         x, y = np.asarray(self.shovel_area.center) + rng.uniform(-room, room)
         poses[shovel.name] = np.array([x, y, self.shovel_area.z + shovel.half_height, 0.0, 0.0, yaw])
-        box = Area(self.litter_box.center, self.litter_box.half, self.litter_box.z)
-        (cx, cy), clump_yaw = sample_positions(rng, [clump.radius], [box], clearance=0.0)[0], rng.uniform(-np.pi, np.pi)
+        (cx, cy) = sample_positions(rng, [clump.radius], [self.litter_area], clearance=0.0)[0]
+        clump_yaw = rng.uniform(-np.pi, np.pi)
         poses[clump.name] = np.array([cx, cy, self.litter_box.z + clump.half_height, 0.0, 0.0, clump_yaw])
         return EpisodePlan(seed=seed, object_poses=poses, targets={"shovel": shovel, "litter": clump})
 
+    def blade_pose(self, env: Any, shovel: Item) -> np.ndarray:
+        """``(4, 4)`` world pose of ``shovel``'s blade."""
+        body = geometry.make_pose(body_rotation(env, shovel.name), body_position(env, shovel.name))
+        part = blade(shovel)
+        return np.asarray(body @ geometry.make_pose(geometry.rpy_to_matrix(part.rpy), part.pos))
+
     def on_shovel(self, env: Any, shovel: Item, clump: Item) -> bool:
-        """Whether ``clump`` rests on the top face of ``shovel`` (in the shovel's frame)."""
-        local = body_rotation(env, shovel.name).T @ (body_position(env, clump.name) - body_position(env, shovel.name))
-        hx, hy, hz = shovel.size
+        """Whether ``clump`` rests on the top face of ``shovel``'s blade (in the blade's frame)."""
+        local = geometry.transform_points(
+            geometry.pose_inverse(self.blade_pose(env, shovel)), body_position(env, clump.name)[None]
+        )[0]
+        hx, hy, hz = blade(shovel).size
         top = hz + 2.0 * clump.half_height + ON_BLADE_MARGIN_M
         return bool(abs(local[0]) <= hx and abs(local[1]) <= hy and hz <= local[2] <= top)
 
@@ -164,7 +188,8 @@ class Scooping(Task):
         raised, clump_raised = position[2] - rest[2], litter_at[2] - plan.object_poses[clump.name][2]
         gap = float(np.linalg.norm(position - grasp_point(env, self.hand)))
         tilt = tilt_of(body_rotation(env, shovel.name))
-        over_bin = bool(np.all(np.abs(position[:2] - self.bin.center) <= np.asarray(self.bin.half) + OVER_BIN_MARGIN_M))
+        blade_at = self.blade_pose(env, shovel)[:2, 3]
+        over_bin = bool(np.all(np.abs(blade_at - self.bin.center) <= np.asarray(self.bin.half) + OVER_BIN_MARGIN_M))
         in_bin = self.bin.contains(litter_at)
         back = self.shovel_area.contains(position[:2]) and abs(raised) <= self.rest_tolerance and tilt <= self.flat_tilt
         conditions = {
