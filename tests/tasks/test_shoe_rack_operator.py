@@ -74,3 +74,9 @@ def test_robot_operator_pushes_taps_and_moves_to_the_lower_level(mode: str, seed
     assert torso[:, 0].max() > 0.02 and (inward * torso[:, 5]).max() > 0.05  # leans in and turns inward
     flags = result.flags.astype(int)
     assert np.all(np.diff(flags, axis=0) >= 0) and flags[:, 0].argmax() < flags[:, 2].argmax() < flags[:, 3].argmax()
+
+
+def test_robot_bimanual_operator_taps_the_shoe_into_line_with_its_pair() -> None:
+    result, operator, torso = robot_demonstration("bimanual", 2)
+    assert result.success and result.score == 3, result.explanation
+    assert not operator.jobs and np.allclose(torso, torso[0])  # sitting, the torso holds its reset pose

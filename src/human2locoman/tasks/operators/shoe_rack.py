@@ -124,16 +124,24 @@ class TappingOperator(PathOperator):
     def _unified_offset(self, offset: list[float]) -> np.ndarray:
         return np.asarray(self.to_unified[:3, :3] @ np.asarray(offset, dtype=np.float64))
 
+    def _target(self, job: Job) -> tuple[float, float]:
+        """World x of the shoe's centre and its yaw (rad) when it is in line: on its line, or level with its
+        partner's toe and as turned as the partner."""
+        if job.partner is None:
+            return job.line_x, 0.0
+        partner = job.partner
+        return (
+            float(body_position(self.env, partner.name)[0] - partner.size[0] + job.shoe.size[0]),
+            body_yaw(self.env, partner.name),
+        )
+
     def _next_tap(self, job: Job) -> tuple[np.ndarray, np.ndarray, float, float] | None:
         """The next tap: world contact point ``(3,)``, push direction ``(2,)``, push distance and the hand's
         reach ahead of its pinch point in that direction (m); None when the shoe is in line. While it sticks
         out the toe's centre is pushed in; then a turned shoe is tapped on the side of its toe."""
         shoe, alignment = job.shoe, self.task.alignment
         centre, yaw = body_position(self.env, shoe.name), body_yaw(self.env, shoe.name)
-        target_x, target_yaw = job.line_x, 0.0
-        if job.partner is not None:
-            target_x = body_position(self.env, job.partner.name)[0] - job.partner.size[0] + shoe.size[0]
-            target_yaw = body_yaw(self.env, job.partner.name)
+        target_x, target_yaw = self._target(job)
         turn = float(geometry.wrap_angle(yaw - target_yaw))
         out = target_x - centre[0]
         hx, hy = shoe.size[0], shoe.size[1]
@@ -287,7 +295,8 @@ class PokingOperator(TappingOperator):
         in line (or has had its ``ROBOT_TAPS`` taps)."""
         shoe, alignment, lo, hi = job.shoe, self.task.alignment, self.lo, self.hi
         centre, yaw = body_position(self.env, shoe.name), body_yaw(self.env, shoe.name)
-        turn, out = float(geometry.wrap_angle(yaw)), job.line_x - centre[0]
+        target_x, target_yaw = self._target(job)
+        turn, out = float(geometry.wrap_angle(yaw - target_yaw)), target_x - centre[0]
         self._taps = self._taps + 1 if job.shoe == self._last_shoe else 1
         if self._taps > ROBOT_TAPS or (
             abs(out) <= DONE_FRACTION * alignment.distance and abs(turn) <= DONE_FRACTION * alignment.yaw
