@@ -9,23 +9,23 @@ upright_tilt: 0.25    # rad: placed when this upright ...
 rest_tolerance: 0.01  # ... within this of its resting height (m), and let go
 
 cups:
-  - {name: red_cup,    size: [0.028, 0.04],  rgba: [0.85, 0.2, 0.2, 1],   mass: 0.05}
-  - {name: blue_cup,   size: [0.028, 0.04],  rgba: [0.2, 0.35, 0.85, 1],  mass: 0.05}
-  - {name: white_cup,  size: [0.03, 0.038],  rgba: [0.93, 0.93, 0.9, 1],  mass: 0.05}
-  - {name: yellow_cup, size: [0.027, 0.042], rgba: [0.95, 0.85, 0.15, 1], mass: 0.05}
-  - {name: green_cup,  size: [0.029, 0.04],  rgba: [0.25, 0.7, 0.3, 1],   mass: 0.05}
-  - {name: pink_cup,   size: [0.028, 0.036], rgba: [0.95, 0.5, 0.7, 1],   mass: 0.05}
+  - {name: red_cup,    size: [0.033, 0.042], rgba: [0.85, 0.2, 0.2, 1],   mass: 0.05}
+  - {name: blue_cup,   size: [0.033, 0.042], rgba: [0.2, 0.35, 0.85, 1],  mass: 0.05}
+  - {name: white_cup,  size: [0.035, 0.04],  rgba: [0.93, 0.93, 0.9, 1],  mass: 0.05}
+  - {name: yellow_cup, size: [0.032, 0.045], rgba: [0.95, 0.85, 0.15, 1], mass: 0.05}
+  - {name: green_cup,  size: [0.034, 0.042], rgba: [0.25, 0.7, 0.3, 1],   mass: 0.05}
+  - {name: pink_cup,   size: [0.033, 0.04],  rgba: [0.95, 0.5, 0.7, 1],   mass: 0.05}
   # out of distribution: other shapes, colours and textures: a tall narrow glass (translucent, gradient),
   # a wide low mug (dark, speckled)
-  - {name: tall_glass, size: [0.025, 0.055], rgba: [0.7, 0.9, 0.95, 0.6], mass: 0.06, wall: 0.0025,
+  - {name: tall_glass, size: [0.03, 0.055], rgba: [0.7, 0.9, 0.95, 0.6], mass: 0.06, wall: 0.0025,
      texture: {kind: gradient, rgb1: [0.75, 0.95, 1.0], rgb2: [0.35, 0.6, 0.8]}}
-  - {name: wide_mug,   size: [0.036, 0.032], rgba: [0.12, 0.12, 0.14, 1], mass: 0.07, wall: 0.004, bottom: 0.006,
+  - {name: wide_mug,   size: [0.04, 0.035], rgba: [0.12, 0.12, 0.14, 1], mass: 0.07, wall: 0.004, bottom: 0.006,
      texture: {kind: noise, rgb1: [0.12, 0.12, 0.14], rgb2: [0.7, 0.65, 0.55]}}
 
 balls:
-  - {name: orange_ball, size: [0.02], rgba: [1.0, 0.55, 0.1, 1],  mass: 0.0027, friction: 0.8}
-  - {name: white_ball,  size: [0.02], rgba: [0.97, 0.97, 0.97, 1], mass: 0.0027, friction: 0.8}
-  - {name: green_ball,  size: [0.017], rgba: [0.3, 0.9, 0.3, 1],  mass: 0.0035, friction: 0.8,
+  - {name: orange_ball, size: [0.014], rgba: [1.0, 0.55, 0.1, 1],  mass: 0.0027, friction: 0.8}
+  - {name: white_ball,  size: [0.014], rgba: [0.97, 0.97, 0.97, 1], mass: 0.0027, friction: 0.8}
+  - {name: green_ball,  size: [0.012], rgba: [0.3, 0.9, 0.3, 1],  mass: 0.0035, friction: 0.8,
      texture: {kind: checker, rgb1: [0.3, 0.9, 0.3], rgb2: [0.95, 0.95, 0.95]}}
 
 sets:

@@ -17,4 +17,8 @@ def make_operator(task: Any, plan: Any, env: Any) -> Any:
         from human2locoman.tasks.operators.shoe_rack import shoe_rack_operator
 
         return shoe_rack_operator(task, plan, env)
+    if task.name == "pouring":
+        from human2locoman.tasks.operators.pouring import pouring_operator
+
+        return pouring_operator(task, plan, env)
     raise ConfigError(f"task {task.name!r} has no scripted operator yet")

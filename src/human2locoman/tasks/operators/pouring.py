@@ -1,0 +1,252 @@
+"""The scripted pouring demonstrator: both hands pick up their cups, the receiver is set down in the middle,
+the source hand rolls its cup over it so the ball falls in, and puts it back where it was; both let go.
+
+A human pinch (thumb and index) holds a cup well against turning about any axis but the pinch line, and
+gripped from above its palm and fingers lie over the mouth. So each hand holds its cup from the side: the
+wrist rolls a quarter turn while reaching (palm facing the cup from outside, the pinch across the diameter
+along x) and the source pours by rolling back past palm-down, the mouth turning towards the receiver while
+the palm ends up over the cup's body, clear of the ball's way out. The cup's weight then hardly twists the
+pinch: its centre of mass lies close to the pinch line. The receiver stands on the table while the ball
+falls in (a hand over it would be in the ball's way), which keeps every substep of the paper's task:
+both cups are picked up, the ball poured, both put down.
+
+A wrist's roll is a :class:`TiltPath` kept in step with its :class:`HandPath` (:class:`Choreography`);
+:class:`HumanPourRig` turns the wrist about the grasp point, so the fingertips stay where the path puts them.
+Each hand draws its own :class:`Style` from the episode seed (speed, pauses, reach error corrected before
+closing in, carry arcs, tremor); the station, the pour's height and the tilt are drawn too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from human2locoman import geometry
+from human2locoman.tasks.base import EpisodePlan, Item
+from human2locoman.tasks.operators.motion import HandPath, Style
+from human2locoman.tasks.operators.rigs import HumanRig, PathOperator, RobotRig
+from human2locoman.tasks.pouring import Pouring
+
+
+@dataclass
+class TiltPath:
+    """Roll keyframes of one wrist about a unified-frame ``axis (3,)`` (unit): ``times (K,)`` increasing,
+    ``angles (K,)`` (rad), eased (smoothstep) in between like :class:`HandPath`; 0 before the first."""
+
+    axis: np.ndarray
+    times: list[float] = field(default_factory=list)
+    angles: list[float] = field(default_factory=list)
+
+    def add(self, duration_s: float, angle: float) -> TiltPath:
+        """Reach ``angle`` ``duration_s`` after the previous keyframe (the first one is at time ``duration_s``)."""
+        start = self.times[-1] if self.times else 0.0
+        self.times.append(start + max(duration_s, 0.0))
+        self.angles.append(float(angle))
+        return self
+
+    def at(self, t: float) -> float:
+        """The roll (rad) at time ``t``."""
+        k = int(np.searchsorted(self.times, t, side="right"))
+        if k == 0:
+            return 0.0
+        if k >= len(self.times):
+            return self.angles[-1]
+        span = self.times[k] - self.times[k - 1]
+        s = (t - self.times[k - 1]) / span if span > 0 else 1.0
+        return self.angles[k - 1] + s * s * (3.0 - 2.0 * s) * (self.angles[k] - self.angles[k - 1])
+
+    def rotation(self, t: float) -> np.ndarray:
+        """``(3, 3)`` the roll at ``t`` as a rotation about ``axis``."""
+        return geometry.axis_angle_to_matrix(np.asarray(self.axis, dtype=np.float64) * self.at(t))
+
+
+class HumanPourRig(HumanRig):
+    """:class:`HumanRig` whose wrists also roll by their :class:`TiltPath` (``tilts[hand]``, none: no roll)
+    about the grasp point."""
+
+    def __init__(self, env: Any, pinches: Mapping[str, tuple[float, float]]) -> None:
+        super().__init__(env, pinches)
+        self.tilts: dict[str, TiltPath] = {}
+
+    def wrist(self, hand: str, grasp_point: np.ndarray, t: float) -> np.ndarray:
+        pose = super().wrist(hand, grasp_point, t)
+        tilt = self.tilts[hand].rotation(t) if hand in self.tilts else np.eye(3)
+        return geometry.make_pose(tilt @ pose[:3, :3], grasp_point + tilt @ (pose[:3, 3] - grasp_point))
+
+
+class RobotPourRig(RobotRig):
+    """:class:`RobotRig` whose wrists also roll by their :class:`TiltPath`: eq. 1 turns the end effector by the
+    wrist's rotation from reset (``R_eef = R_eef0 R_wrist``), so the wrist turns by the roll seen from the end
+    effector's reset orientation, which turns the gripper about its eef site (the grasp point)."""
+
+    def __init__(self, env: Any) -> None:
+        super().__init__(env)
+        self.tilts: dict[str, TiltPath] = {}
+
+    def wrist(self, hand: str, grasp_point: np.ndarray, t: float) -> np.ndarray:
+        pose = super().wrist(hand, grasp_point, t)
+        if hand not in self.tilts:
+            return pose
+        i = ("right", "left").index(hand)
+        reset = geometry.rpy_to_matrix(self._p0[9 + 6 * i : 12 + 6 * i])
+        pose[:3, :3] = reset.T @ self.tilts[hand].rotation(t) @ reset
+        return pose
+
+
+@dataclass(frozen=True)
+class PourStyle:
+    """How one embodiment holds and pours (m, rad, s).
+
+    A hand holds its cup from the side: its wrist rolls a quarter turn while it reaches (palm towards the cup,
+    on the hand's outer side) and comes in from ``approach_m`` outwards to pinch across the diameter
+    ``grip_below_rim`` under the rim; it lifts the cup by ``lift_m``. The receiver is set down at its station,
+    ``station_forward_m`` in front of the cups' mean position and ``station_inward`` of the way from its own spot
+    to the middle, and let go. The source's grasp point then comes to ``pour_height_m`` above the receiver's rim
+    and ``pour_side_m`` to the source's side of its axis, from ``approach_m`` further out and ``clearance_m``
+    higher, while the wrist rolls the mouth towards the receiver by ``tilt``; it rolls back out the same way."""
+
+    grip_below_rim: float
+    approach_m: tuple[float, float]
+    lift_m: float
+    station_forward_m: float
+    station_inward: float
+    pour_height_m: tuple[float, float]
+    pour_side_m: float
+    clearance_m: float
+    tilt: tuple[float, float]
+    tilt_s: float
+
+
+HUMAN_POUR = PourStyle(
+    grip_below_rim=0.015,
+    approach_m=(0.06, 0.08),
+    lift_m=0.06,
+    station_forward_m=0.02,
+    station_inward=0.6,
+    pour_height_m=(0.055, 0.065),
+    pour_side_m=0.02,
+    clearance_m=0.02,
+    tilt=(1.85, 2.0),
+    tilt_s=1.2,
+)
+SIDE_ROLL = np.pi / 2.0
+"""The wrist's roll (rad) while holding a cup from the side."""
+OUTWARD = {"right": np.array([0.0, -1.0, 0.0]), "left": np.array([0.0, 1.0, 0.0])}
+"""Each hand's side (unit, unified frame)."""
+UP = np.array([0.0, 0.0, 1.0])
+FORWARD = np.array([1.0, 0.0, 0.0])
+
+
+class Choreography:
+    """Both hands' paths and wrist rolls for one episode, kept in step, with the episode's random generator.
+
+    A hand's roll turns about the forward axis, positive turning its palm outwards (the hand's little finger
+    side, where the palm is, faces the cup from outside after ``SIDE_ROLL``)."""
+
+    def __init__(self, rig: Any, styles: dict[str, Style], rng: np.random.Generator) -> None:
+        self.rig, self.styles, self.rng = rig, styles, rng
+        self.paths = {hand: HandPath().add(0.0, rig.rest(hand), True) for hand in styles}
+        self.rolls = {hand: TiltPath(-OUTWARD[hand][1] * FORWARD).add(0.0, 0.0) for hand in styles}
+
+    def seconds(self, hand: str, base: float) -> float:
+        """``base`` seconds at this hand's speed, jittered by +-10 %."""
+        return base * float(self.rng.uniform(0.9, 1.1)) / self.styles[hand].speed
+
+    def add(self, hand: str, base_s: float, position: np.ndarray, grip_open: bool, roll: float | None = None) -> None:
+        """Move to ``position`` (and roll to ``roll``) in ``base_s`` at this hand's speed."""
+        duration = self.seconds(hand, base_s)
+        self.paths[hand].add(duration, position, grip_open)
+        rolls = self.rolls[hand]
+        rolls.add(duration, rolls.angles[-1] if roll is None else roll)
+
+    def hold(self, hand: str, duration_s: float, grip_open: bool | None = None) -> None:
+        self.paths[hand].hold(duration_s, grip_open)
+        self.rolls[hand].add(duration_s, self.rolls[hand].angles[-1])
+
+    def sync(self, extra_s: float = 0.0) -> float:
+        """Both hands wait for the later one (and ``extra_s`` more); the time they then start again."""
+        end_s = max(path.end_s for path in self.paths.values()) + extra_s
+        for hand, path in self.paths.items():
+            self.hold(hand, end_s - path.end_s)
+        return end_s
+
+    def pick_up(self, hand: str, grasp: np.ndarray, pour: PourStyle) -> None:
+        """Reach beside ``grasp`` rolling the wrist (missing first, then correcting), come in open, close, lift."""
+        style, out = self.styles[hand], OUTWARD[hand]
+        away = float(self.rng.uniform(*pour.approach_m))
+        missed = grasp + away * out + np.array([style.reach_error_m[0], 0.0, abs(style.reach_error_m[1])])
+        self.add(hand, 1.0, missed, True, SIDE_ROLL)
+        self.add(hand, 0.35, grasp + away * out, True)
+        self.hold(hand, style.pause_s)
+        self.add(hand, 0.6, grasp, True)
+        self.hold(hand, 0.15)
+        self.hold(hand, self.seconds(hand, 0.7), False)
+        self.hold(hand, style.pause_s, False)
+        self.add(hand, 0.6, grasp + pour.lift_m * UP, False)
+
+    def carry(self, hand: str, target: np.ndarray, over_m: float = 0.0) -> None:
+        """Carry the held cup along an arc (at least ``over_m`` above both ends) to ``target``."""
+        start = self.paths[hand].positions[-1]
+        middle = 0.5 * (start + target) + self.styles[hand].arc_m * UP
+        middle[2] = max(middle[2], max(start[2], target[2]) + over_m)
+        self.add(hand, 0.6, middle, False)
+        self.add(hand, 0.6, target, False)
+
+    def set_down(self, hand: str, grasp: np.ndarray, pour: PourStyle) -> float:
+        """Lower the cup from ``lift_m`` above ``grasp`` onto the table, let go, back out and go back to rest;
+        the time at which the hand is clear of the cup."""
+        style = self.styles[hand]
+        self.add(hand, 0.6, grasp + 0.003 * UP, False)
+        self.hold(hand, style.pause_s, False)
+        self.hold(hand, self.seconds(hand, 0.3), True)
+        self.hold(hand, 0.2, True)
+        self.add(hand, 0.5, grasp + pour.approach_m[0] * OUTWARD[hand], True)
+        self.add(hand, 0.4, grasp + pour.approach_m[0] * OUTWARD[hand] + pour.lift_m * UP, True)
+        clear_s = self.paths[hand].end_s
+        self.add(hand, 0.7, self.rig.rest(hand), True, 0.0)
+        return clear_s
+
+
+def pouring_operator(task: Pouring, plan: EpisodePlan, env: Any) -> PathOperator:
+    """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
+    rng = np.random.default_rng([plan.seed, 0x9047])
+    cups: dict[str, Item] = {hand: plan.targets[hand] for hand in ("right", "left")}
+    source = next(hand for hand, cup in cups.items() if cup.name == plan.targets["source"].name)
+    receiver = "left" if source == "right" else "right"
+    pour = HUMAN_POUR
+    centres = {hand: np.asarray(env.object_pose(cup.name)[:3]) for hand, cup in cups.items()}
+    grasps = {hand: centres[hand] + (cup.half_height - pour.grip_below_rim) * UP for hand, cup in cups.items()}
+    rig = HumanPourRig(env, {hand: (0.0, 2.0 * cup.radius) for hand, cup in cups.items()})
+    styles = {hand: Style.draw(rng, rig.hover, rig.reach_error_m, rig.carry_arc) for hand in cups}
+    moves = Choreography(rig, styles, rng)
+    for hand in cups:
+        moves.pick_up(hand, grasps[hand], pour)
+    moves.sync(0.2)
+
+    middle = 0.5 * (centres["right"] + centres["left"])
+    station = centres[receiver] + pour.station_inward * (middle - centres[receiver])
+    station += np.array([pour.station_forward_m + rng.uniform(-0.01, 0.01), rng.uniform(-0.01, 0.01), 0.0])
+    station_grasp = station + (grasps[receiver] - centres[receiver])
+    moves.carry(receiver, station_grasp + pour.lift_m * UP)
+    clear_s = moves.set_down(receiver, station_grasp, pour)
+
+    rim = station[2] + cups[receiver].half_height
+    pivot = np.array([station[0], station[1], rim]) + pour.pour_side_m * OUTWARD[source]
+    pivot += rng.uniform(*pour.pour_height_m) * UP + rng.uniform(-0.004, 0.004) * FORWARD
+    below_grasp = grasps[source][2] - centres[source][2] + cups[source].half_height
+    beside = pivot + pour.approach_m[1] * OUTWARD[source]
+    beside[2] = max(pivot[2], rim + pour.clearance_m + below_grasp)
+    moves.hold(source, max(clear_s - moves.paths[source].end_s, 0.0), False)
+    moves.carry(source, beside)
+    moves.hold(source, styles[source].pause_s, False)
+    tilt = float(rng.uniform(*pour.tilt))
+    moves.add(source, pour.tilt_s, pivot, False, SIDE_ROLL - tilt)
+    moves.hold(source, float(rng.uniform(0.6, 0.9)), False)
+    moves.add(source, 0.9, beside, False, SIDE_ROLL)
+    moves.carry(source, grasps[source] + pour.lift_m * UP, over_m=0.02)
+    moves.set_down(source, grasps[source], pour)
+    rig.tilts.update(moves.rolls)
+    return PathOperator(rig, moves.paths, styles)
