@@ -48,3 +48,23 @@ def test_hit_adds_a_weighted_image_feature_loss(make_policy: Callable, make_batc
     assert info_future[key] != info[key]
     assert info_future[f"loss/{NAME}/eef"] == info[f"loss/{NAME}/eef"]
     assert loss.item() == pytest.approx(sum(v for k, v in info.items() if k != "loss"), rel=1e-6)
+
+
+def test_hit_feature_target_is_the_future_frames_features(make_policy: Callable, make_batch: Callable) -> None:
+    batch = make_batch([NAME])[NAME]
+    policy = make_policy("hit", [NAME]).eval()
+    shifted = {f"future.{v}": batch[f"obs.{v}"].roll(1, dims=-1) for v in ("main", "wrist")}
+    with torch.no_grad():
+        _, auxiliary = policy.compute(NAME, batch)
+        _, same_frame = policy.compute(NAME, {**batch, **{f"future.{v}": batch[f"obs.{v}"] for v in ("main", "wrist")}})
+        _, future = policy.compute(NAME, {**batch, **shifted})
+        content, _ = policy.tokenizers_of(NAME)["image"]([shifted["future.main"], shifted["future.wrist"]])
+        _, feature_out = policy.trunk(
+            policy.tokenizers_of(NAME)["proprio"](policy.proprio_vector(NAME, batch)).unsqueeze(1),
+            *policy.tokenizers_of(NAME)["image"]([batch["obs.main"], batch["obs.wrist"]]),
+        )
+        prediction = policy.detokenizers_of(NAME)["image_features"](feature_out)
+    assert same_frame["image_features"] == auxiliary["image_features"]  # no future frame = the current one
+    expected = policy.config.feature_loss_weight * torch.nn.functional.mse_loss(prediction, content)
+    torch.testing.assert_close(future["image_features"], expected)
+    assert future["image_features"] != auxiliary["image_features"]

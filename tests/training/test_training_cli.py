@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import logging
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -11,6 +13,7 @@ import torch
 from human2locoman.cli import main
 from human2locoman.data.synthetic import write_dataset
 from human2locoman.training import checkpoint as ckpt
+from human2locoman.training.cli import _config, register
 
 SMOKE = ["--no-progress", "--set", "eval_every=2", "--set", "checkpoint_every=2", "--set", "batch_size=2"]
 
@@ -116,3 +119,25 @@ def test_baseline_smoke_presets_train(preset: str, tmp_path: Path, datasets: dic
     meta = ckpt.read_meta(out / "checkpoints" / "last")
     assert meta.model_name == preset.split("-")[0] and meta.step == 2
     assert meta.val_loss is not None and meta.val_loss == meta.val_loss  # finite validation loss, not NaN
+
+
+@pytest.mark.parametrize(
+    ("preset", "extra", "warned"),
+    [
+        ("mxt-finetune-smoke", [], True),
+        ("mxt-finetune-smoke", ["--resume"], False),
+        ("mxt-scratch-smoke", [], False),
+    ],
+)
+def test_finetuning_without_init_warns_once_naming_init(
+    preset: str, extra: list[str], warned: bool, tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    args = parser.parse_args(["train", "--preset", preset, "--data", str(tmp_path), "--out", str(tmp_path), *extra])
+    with caplog.at_level(logging.WARNING, logger="human2locoman.training.cli"):
+        config = _config(args)
+    assert config.init.checkpoint is None
+    warnings = [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING]
+    assert len(warnings) == int(warned)
+    assert all("--init" in w and preset in w and "\n" not in w for w in warnings)

@@ -150,3 +150,28 @@ def test_body_selectors_pick_the_embodiments_present(tmp_path: Path) -> None:
     assert select_embodiments(None, [robot], registry) is None
     with pytest.raises(Exception, match="unknown selector 'robot'"):
         select_embodiments(["robot"], [robot], registry)
+
+
+class _Steep(torch.nn.Module):
+    """Loss ``100 |w|^2`` at ``w = (3, -4)``: its gradient ``200 w`` has norm 1000."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.weight = torch.nn.Parameter(torch.tensor([3.0, -4.0]))
+
+    def forward(self, batch: object) -> tuple[torch.Tensor, dict[str, float]]:
+        loss = 100.0 * (self.weight**2).sum()
+        return loss, {"loss": float(loss)}
+
+
+@pytest.mark.parametrize(("clip", "norm"), [(None, 1000.0), (0.5, 0.5), (2000.0, 1000.0)])
+def test_grad_clip_bounds_the_global_gradient_norm(tmp_path: Path, clip: float | None, norm: float) -> None:
+    config = tiny_config(optimizer={"lr": 1e-3, "grad_clip": clip})
+    trainer = Trainer(config, [tmp_path], tmp_path / "run", progress=False)
+    model = _Steep()
+    start = model.weight.detach().clone()
+    optimizer = torch.optim.SGD(model.parameters(), lr=0.1)
+    trainer._train_step(model, optimizer, {})
+    assert model.weight.grad is not None
+    assert float(model.weight.grad.norm()) == pytest.approx(norm, rel=1e-5)
+    torch.testing.assert_close(model.weight.detach(), start - 0.1 * model.weight.grad)

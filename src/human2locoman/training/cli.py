@@ -92,4 +92,9 @@ def _config(args: argparse.Namespace) -> TrainConfig:
         config = train_config(apply_overrides(meta.train_config, _overrides(args)))
     if config.init.checkpoint is not None:
         ckpt.read_meta(config.init.checkpoint)  # a missing or broken --init fails before any data is read
+    elif args.preset and "finetune" in args.preset.split("-") and not args.resume:
+        log.warning(
+            "preset %s finetunes a pretrained trunk but no --init CHECKPOINT was given: training from random weights",
+            args.preset,
+        )
     return config
