@@ -21,4 +21,8 @@ def make_operator(task: Any, plan: Any, env: Any) -> Any:
         from human2locoman.tasks.operators.pouring import pouring_operator
 
         return pouring_operator(task, plan, env)
+    if task.name == "scooping":
+        from human2locoman.tasks.operators.scooping import scooping_operator
+
+        return scooping_operator(task, plan, env)
     raise ConfigError(f"task {task.name!r} has no scripted operator yet")
