@@ -29,7 +29,8 @@ def test_smoke_experiment_writes_table_plots_and_videos(finished: Path) -> None:
     report = (finished / "report.md").read_text()
     labels = [json.loads((finished / "eval" / "eval.json").read_text())["checkpoints"][i]["label"] for i in range(6)]
     assert labels == [f"{m.key}-{n}" for n in plan.robot_sets for m in plan.methods]
-    rows = [line for line in report.splitlines() if line.startswith("| ") and line.split("|")[2].strip().isdigit()]
+    table = report.split("## Plots")[0]
+    rows = [line for line in table.splitlines() if line.startswith("| ") and line.split("|")[2].strip().isdigit()]
     assert [(r.split("|")[1].strip(), int(r.split("|")[2])) for r in rows] == [
         (m.label, n) for n in plan.robot_sets for m in plan.methods
     ]
@@ -37,6 +38,8 @@ def test_smoke_experiment_writes_table_plots_and_videos(finished: Path) -> None:
     for plot in ("validation_loss.png", "best_validation_loss.png", "eval/substeps.png"):
         assert (finished / plot).stat().st_size > 1000
         assert plot in report
+    timed = report.split("## Wall time per stage")[1]
+    assert "| collect/human |" in timed and "| evaluate |" in timed and "| total |" in timed
     videos = sorted((finished / "eval" / "videos").glob("*.mp4"))
     assert len(videos) == len(labels) and all(str(v.relative_to(finished)) in report for v in videos)
     for n in plan.robot_sets:
@@ -85,4 +88,12 @@ def test_verdict_compares_pretrained_with_scratch_overall_and_ood() -> None:
     lines = verdict([row("mxt-pretrained", 3, 1), row("mxt-scratch", 1, 2)], "mxt-pretrained", "mxt-scratch")
     assert lines == [
         "- 20 robot trajectories: SR overall 50% vs 38% (pretraining higher), OOD 25% vs 50% (scratch higher)."
+    ]
+    with_losses = [
+        {**row("mxt-pretrained", 0, 0), "best_val_loss": 0.25},
+        {**row("mxt-scratch", 0, 0), "best_val_loss": 0.5},
+    ]
+    assert verdict(with_losses, "mxt-pretrained", "mxt-scratch") == [
+        "- 20 robot trajectories: SR overall 0% vs 0% (equal), OOD 0% vs 0% (equal); "
+        "best robot validation loss 0.2500 vs 0.5000 (pretraining lower)."
     ]

@@ -77,10 +77,15 @@ def verdict(rows: list[dict[str, Any]], pretrained: str, scratch: str) -> list[s
         p, s = by_key[(pretrained, size)]["metrics"], by_key[(scratch, size)]["metrics"]
         overall = (_overall([p["id"], p["ood"]]), _overall([s["id"], s["ood"]]))
         ood = (p["ood"]["success_rate"], s["ood"]["success_rate"])
-        lines.append(
+        line = (
             f"- {size} robot trajectories: SR overall {100 * overall[0]:.0f}% vs {100 * overall[1]:.0f}% "
-            f"({_compare(*overall)}), OOD {100 * ood[0]:.0f}% vs {100 * ood[1]:.0f}% ({_compare(*ood)})."
+            f"({_compare(*overall)}), OOD {100 * ood[0]:.0f}% vs {100 * ood[1]:.0f}% ({_compare(*ood)})"
         )
+        mine, theirs = by_key[(pretrained, size)].get("best_val_loss"), by_key[(scratch, size)].get("best_val_loss")
+        if mine is not None and theirs is not None:
+            lower = "pretraining lower" if mine < theirs else "equal" if mine == theirs else "scratch lower"
+            line += f"; best robot validation loss {mine:.4f} vs {theirs:.4f} ({lower})"
+        lines.append(line + ".")
     return lines
 
 
@@ -125,8 +130,18 @@ def plot_validation(rows: list[dict[str, Any]], curves: Path, best: Path) -> Non
     plt.close(figure)
 
 
-def markdown(setup: dict[str, Any], rows: list[dict[str, Any]], videos: list[str]) -> str:
-    """The report's text: settings and how to reproduce, Table II, the verdicts, the plots and videos."""
+def stage_seconds(out: Path) -> dict[str, float]:
+    """``{stage: seconds}`` of the last run of each stage that ran (``stages.jsonl``), in order."""
+    from human2locoman.experiment.run import read_stage_log
+
+    return {e["stage"]: float(e["seconds"]) for e in read_stage_log(out) if e["status"] == "ran"}
+
+
+def markdown(
+    setup: dict[str, Any], rows: list[dict[str, Any]], videos: list[str], seconds: dict[str, float] | None = None
+) -> str:
+    """The report's text: settings and how to reproduce, Table II, the verdicts, the plots, videos and the
+    wall time of each stage (``seconds``)."""
     plan = setup["plan"]
     lines = [
         f"# Experiment: {setup['task']}, {setup['mode']} (preset {plan['name']})",
@@ -173,6 +188,10 @@ def markdown(setup: dict[str, Any], rows: list[dict[str, Any]], videos: list[str
     ]
     if videos:
         lines += ["", "## Videos", "", *(f"- [{v}]({v})" for v in videos)]
+    if seconds:
+        lines += ["", "## Wall time per stage", "", "| stage | seconds |", "|---|---|"]
+        lines += [f"| {stage} | {value:.0f} |" for stage, value in seconds.items() if stage != "report"]
+        lines += [f"| total | {sum(v for k, v in seconds.items() if k != 'report'):.0f} |"]
     return "\n".join(lines) + "\n"
 
 
@@ -182,5 +201,5 @@ def write_report(out: Path) -> Path:
     plot_validation(rows, out / CURVES_FILE, out / BEST_FILE)
     videos = sorted(str(p.relative_to(out)) for p in (out / EVAL_DIR).glob("videos/*.mp4"))
     report = out / REPORT_FILE
-    report.write_text(markdown(setup, rows, videos))
+    report.write_text(markdown(setup, rows, videos, stage_seconds(out)))
     return report
