@@ -1,7 +1,8 @@
 """Scooping (paper Sec. IV-A, Scoop-Uni): grasp a shovel, scoop litter from a box, tilt, dump into a bin, put back.
 
 Unimanual. A shovel of the set lies in its rest area; one litter clump of the set lies at a random spot
-and yaw inside the litter box (within the scene's ``litter_area`` when given). A shovel is a compound
+and yaw inside the litter box (within the scene's ``litter_area`` when given; the box's walls and floor
+have the scene's ``litter_box.friction``, default 1). A shovel is a compound
 object whose first part is its blade, a flat box (a single box shovel is all blade); the clump is a small
 primitive. The config gives the right hand's layout; the left mirrors it.
 
@@ -113,6 +114,9 @@ class Scooping(Task):
             raise ConfigError(f"scooping: no scene for embodiment {body!r} (scenes: {sorted(scenes)})")
         scene, where = scenes[body], f"scenes.{body}"
         self.litter_box = Basket.from_dict(scene.get("litter_box", {}), f"{where}.litter_box")
+        box_friction = float(scene.get("litter_box", {}).get("friction", 1.0))
+        if not box_friction >= 0:
+            raise ConfigError(f"{where}.litter_box.friction: must be >= 0, got {box_friction}")
         self.bin = Basket.from_dict(scene.get("bin", {}), f"{where}.bin")
         self.shovel_area = Area.from_dict(scene.get("shovel_area", {}), f"{where}.shovel_area")
         box = Area(self.litter_box.center, self.litter_box.half, self.litter_box.z)
@@ -135,7 +139,7 @@ class Scooping(Task):
             fixtures = tuple(_mirror_y(f) for f in fixtures)
         self.fixtures = (
             *fixtures,
-            *_named(self.litter_box.fixtures(), "litter_box"),
+            *(replace(spec, friction=box_friction) for spec in _named(self.litter_box.fixtures(), "litter_box")),
             *_named(self.bin.fixtures(), "bin"),
         )
 

@@ -42,10 +42,10 @@ shovels:  # envelope half length: from the blade's centre to the handle's back e
   - {name: wide_scoop,   shape: box, size: [0.06, 0.04, 0.0008], rgba: [0.1, 0.1, 0.12, 1],  mass: 0.07, friction: 0.5, parts: *wide_shovel}
 
 litter:
-  - {name: grey_clump,   shape: sphere, size: [0.011],  rgba: [0.6, 0.6, 0.58, 1], mass: 0.01, friction: 0.8}
-  - {name: beige_clump,  shape: sphere, size: [0.012],  rgba: [0.85, 0.78, 0.6, 1], mass: 0.01, friction: 0.8}
-  - {name: white_clump,  shape: sphere, size: [0.01],   rgba: [0.95, 0.95, 0.92, 1], mass: 0.008, friction: 0.8}
-  - {name: tan_clump,    shape: sphere, size: [0.0115], rgba: [0.75, 0.6, 0.4, 1], mass: 0.01, friction: 0.8}
+  - {name: grey_clump,   shape: sphere, size: [0.011],  rgba: [0.6, 0.6, 0.58, 1], mass: 0.01, friction: 0.5}
+  - {name: beige_clump,  shape: sphere, size: [0.012],  rgba: [0.85, 0.78, 0.6, 1], mass: 0.01, friction: 0.5}
+  - {name: white_clump,  shape: sphere, size: [0.01],   rgba: [0.95, 0.95, 0.92, 1], mass: 0.008, friction: 0.5}
+  - {name: tan_clump,    shape: sphere, size: [0.0115], rgba: [0.75, 0.6, 0.4, 1], mass: 0.01, friction: 0.5}
   # out of distribution: a dark capsule pellet
   - {name: dark_pellet,  shape: capsule, size: [0.009, 0.006], rgba: [0.25, 0.15, 0.1, 1], mass: 0.01}
 
@@ -58,7 +58,7 @@ scenes:
   human:  # standing at a table (top at 0.75 m): shovel by the right hand, litter box ahead, bin to the right
     fixtures:
       - {name: table, shape: box, size: [0.3, 0.5, 0.375], pos: [0.6, 0.0, 0.375], rgba: [0.55, 0.4, 0.3, 1]}
-    litter_box: {center: [0.6, 0.04], half: [0.13, 0.11], z: 0.756, height: 0.05}
+    litter_box: {center: [0.6, 0.04], half: [0.13, 0.11], z: 0.756, height: 0.05, friction: 0.4}  # smooth plastic
     litter_area: {center: [0.636, 0.04], half: [0.033, 0.075]}  # the clump's centre: room behind it for the blade
     bin: {center: [0.52, -0.38], half: [0.07, 0.07], z: 0.756, height: 0.08}
     shovel_area: {center: [0.43, -0.2], half: [0.12, 0.08], z: 0.75}

@@ -185,8 +185,9 @@ ROBOT_CLEARANCE_M = 0.03
 SHELF_CLEARANCE_M = 0.008
 """LocoMan: the gripper's lowest point passes this high above the shelf."""
 SIDE_TAP_ABOVE = 0.14
-"""LocoMan: a shoe turned more than this (rad) is tapped on the side of its toe while that sticks out of the
-rack; less turned (or pushed in), it is poked on the protruding half of its toe, which pushes and turns it."""
+"""LocoMan: a shoe turned more than this (rad), or already in, is tapped on the side of its toe (as far in as
+the gripper reaches); a shoe less turned that still sticks out is poked on the protruding half of its toe,
+which pushes it in and turns it."""
 SIDE_TAP_DEPTH_M = 0.03
 """How far behind the rack's front edge a side tap may land (the gripper reaches no further in)."""
 POKE_ABOVE = 0.3
@@ -206,7 +207,7 @@ CORNER_GAIN = 1.2
 
 
 class LeaningRig(RobotRig):
-    """:class:`RobotRig` whose operator leans in over the first ``LEAN_S`` and turns before each shoe: the
+    """:class:`RobotRig` whose operator leans in over the first ``LEAN_S`` and turns before each tap: the
     head follows a path of ``(forward m, 0, yaw rad)`` keyframes, scaled so that the torso (eq. 1) moves
     forward by ``lean_m`` and turns by the yaws given to :meth:`turn`."""
 
