@@ -4,6 +4,7 @@ turns, and whole demonstrations through the teleoperation path pour the ball and
 from __future__ import annotations
 
 import os
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from human2locoman import geometry
 from human2locoman.data.validate import check_episode
+from human2locoman.errors import ConfigError
 from human2locoman.tasks.collect import CollectConfig, Demonstrator, collect
 from human2locoman.tasks.operators import make_operator
 from human2locoman.tasks.operators.pouring import HumanPourRig, TiltPath
@@ -85,3 +87,10 @@ def test_collect_writes_pouring_episodes_that_pass_the_checker(tmp_path) -> None
     assert entries[-1]["success"] and entries[-1]["task_score"] == 4
     files = sorted(out.glob("episode_*.hdf5"))
     assert len(files) == 1 and check_episode(files[0]) == []
+
+
+def test_locoman_pouring_has_no_operator_yet_and_says_so(human: Demonstrator) -> None:
+    plan = human.task.sample_episode(0)
+    robot_env = SimpleNamespace(config=SimpleNamespace(embodiment="locoman"))
+    with pytest.raises(ConfigError, match="no LocoMan pouring operator"):
+        make_operator(human.task, plan, robot_env)

@@ -25,9 +25,10 @@ from typing import Any
 import numpy as np
 
 from human2locoman import geometry
+from human2locoman.errors import ConfigError
 from human2locoman.tasks.base import EpisodePlan, Item
 from human2locoman.tasks.operators.motion import HandPath, Style
-from human2locoman.tasks.operators.rigs import HumanRig, PathOperator, RobotRig
+from human2locoman.tasks.operators.rigs import HumanRig, PathOperator
 from human2locoman.tasks.pouring import Pouring
 
 
@@ -75,25 +76,6 @@ class HumanPourRig(HumanRig):
         pose = super().wrist(hand, grasp_point, t)
         tilt = self.tilts[hand].rotation(t) if hand in self.tilts else np.eye(3)
         return geometry.make_pose(tilt @ pose[:3, :3], grasp_point + tilt @ (pose[:3, 3] - grasp_point))
-
-
-class RobotPourRig(RobotRig):
-    """:class:`RobotRig` whose wrists also roll by their :class:`TiltPath`: eq. 1 turns the end effector by the
-    wrist's rotation from reset (``R_eef = R_eef0 R_wrist``), so the wrist turns by the roll seen from the end
-    effector's reset orientation, which turns the gripper about its eef site (the grasp point)."""
-
-    def __init__(self, env: Any) -> None:
-        super().__init__(env)
-        self.tilts: dict[str, TiltPath] = {}
-
-    def wrist(self, hand: str, grasp_point: np.ndarray, t: float) -> np.ndarray:
-        pose = super().wrist(hand, grasp_point, t)
-        if hand not in self.tilts:
-            return pose
-        i = ("right", "left").index(hand)
-        reset = geometry.rpy_to_matrix(self._p0[9 + 6 * i : 12 + 6 * i])
-        pose[:3, :3] = reset.T @ self.tilts[hand].rotation(t) @ reset
-        return pose
 
 
 @dataclass(frozen=True)
@@ -148,7 +130,7 @@ class Choreography:
 
     def __init__(self, rig: Any, styles: dict[str, Style], rng: np.random.Generator) -> None:
         self.rig, self.styles, self.rng = rig, styles, rng
-        self.paths = {hand: HandPath().add(0.0, rig.rest(hand), True) for hand in styles}
+        self.paths = {hand: HandPath().add(0.0, rig.rest(hand), rig.rest_grip_open) for hand in styles}
         self.rolls = {hand: TiltPath(-OUTWARD[hand][1] * FORWARD).add(0.0, 0.0) for hand in styles}
 
     def seconds(self, hand: str, base: float) -> float:
@@ -212,6 +194,8 @@ class Choreography:
 
 def pouring_operator(task: Pouring, plan: EpisodePlan, env: Any) -> PathOperator:
     """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
+    if env.config.embodiment != "human":
+        raise ConfigError("pouring has a scripted operator for the human only (no LocoMan pouring operator yet)")
     rng = np.random.default_rng([plan.seed, 0x9047])
     cups: dict[str, Item] = {hand: plan.targets[hand] for hand in ("right", "left")}
     source = next(hand for hand, cup in cups.items() if cup.name == plan.targets["source"].name)
