@@ -125,8 +125,8 @@ FORWARD = np.array([1.0, 0.0, 0.0])
 class Choreography:
     """Both hands' paths and wrist rolls for one episode, kept in step, with the episode's random generator.
 
-    A hand's roll turns about the forward axis, positive turning its palm outwards (the hand's little finger
-    side, where the palm is, faces the cup from outside after ``SIDE_ROLL``)."""
+    A hand's roll turns its wrist about the forward axis; positive turns the back of the hand outwards, so after
+    ``SIDE_ROLL`` the palm faces the cup from the hand's outer side."""
 
     def __init__(self, rig: Any, styles: dict[str, Style], rng: np.random.Generator) -> None:
         self.rig, self.styles, self.rng = rig, styles, rng
@@ -145,6 +145,7 @@ class Choreography:
         rolls.add(duration, rolls.angles[-1] if roll is None else roll)
 
     def hold(self, hand: str, duration_s: float, grip_open: bool | None = None) -> None:
+        """Stay put (and keep the roll) for ``duration_s``, optionally changing the grip."""
         self.paths[hand].hold(duration_s, grip_open)
         self.rolls[hand].add(duration_s, self.rolls[hand].angles[-1])
 
