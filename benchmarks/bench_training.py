@@ -1,13 +1,18 @@
-"""Training throughput of MXT at the reference size, its encoder-only bound, and bf16-vs-fp32 accuracy.
+"""Training throughput of MXT at the reference size against its encoder-only bound; prints a markdown section.
 
 Reference configuration (issue 3): batch 16, main 120x320, wrist 120x160, chunk 60, LocoMan unimanual,
 the paper's MXT sizes. Measured in one run, median of ``--repeats`` timing windows each:
 
 * training samples/s of one full step (forward, backward, fused AdamW) on an in-memory batch, in fp32
   and in bf16 autocast + channels_last;
-* the bound: the two ResNet-18 encoders alone (MXT's default BatchNorm backbone), forward + backward, at
-  the same size and precision; timing windows of all four alternate so machine load hits them alike;
-* the validation loss of two otherwise identical trainer runs (tiny MXT, synthetic episodes), fp32 vs bf16.
+* the bound as issue 3 defines it: the two ResNet-18 encoders alone (MXT's default BatchNorm backbone),
+  forward + backward, at the same size and precision (autocast's weight casts included, no optimizer);
+* the same bound plus the fused AdamW step over the encoders' own 22.4M parameters, which any training of
+  them must also do ("bound + AdamW");
+
+every round times one window of each variant in turn, so machine load hits them alike. Rates are given
+by wall-clock and by this process's CPU time (the latter is robust to other jobs on a shared machine
+when ``--threads 1``). The bf16-vs-fp32 accuracy study is ``bench_precision.py``.
 
 Run: ``.venv/bin/python benchmarks/bench_training.py`` (prints a markdown section for RESULTS.md).
 """
@@ -20,21 +25,16 @@ import os
 import platform
 import statistics
 import sys
-import tempfile
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import torch
 
 from human2locoman.data.representation import learning_dim
-from human2locoman.data.synthetic import write_dataset
 from human2locoman.embodiments import get_embodiment
 from human2locoman.policy.layers import resnet18_features
 from human2locoman.policy.registry import build_policy
 from human2locoman.training.precision import cpu_has_bf16
-from human2locoman.training.presets import load_preset
-from human2locoman.training.trainer import Trainer
 
 EMBODIMENT = "locoman_unimanual_right"
 SIZES = {"main": (120, 320), "wrist": (120, 160)}
@@ -57,18 +57,21 @@ def autocast(bf16: bool) -> contextlib.AbstractContextManager[None]:
     return torch.autocast("cpu", dtype=torch.bfloat16) if bf16 else contextlib.nullcontext()
 
 
-def interleaved_rates(steps: dict[str, Callable[[], None]], window: int, repeats: int) -> dict[str, list[float]]:
-    """Samples/s of each step function over ``repeats`` rounds; every round times one window of ``window``
-    calls of each function in turn, so slow phases of a shared machine hit all of them alike."""
+def interleaved_rates(
+    steps: dict[str, Callable[[], None]], window: int, repeats: int
+) -> dict[str, tuple[list[float], list[float]]]:
+    """Wall-clock and CPU-time samples/s of each step function over ``repeats`` rounds; every round times
+    one window of ``window`` calls of each function in turn, so slow phases of a shared machine hit all alike."""
     for step in steps.values():
         step()  # warm-up
-    rates: dict[str, list[float]] = {name: [] for name in steps}
+    rates: dict[str, tuple[list[float], list[float]]] = {name: ([], []) for name in steps}
     for _ in range(repeats):
         for name, step in steps.items():
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             for _ in range(window):
                 step()
-            rates[name].append(window * BATCH / (time.perf_counter() - start))
+            rates[name][0].append(window * BATCH / (time.perf_counter() - start))
+            rates[name][1].append(window * BATCH / (time.process_time() - start_cpu))
     return rates
 
 
@@ -91,74 +94,69 @@ def mxt_step(bf16: bool, channels_last: bool) -> Callable[[], None]:
     return step
 
 
-def encoder_step(bf16: bool, channels_last: bool) -> Callable[[], None]:
-    """The bound: the two ResNet-18 feature extractors (as MXT builds them), forward + backward."""
+def encoder_step(bf16: bool, channels_last: bool, optimizer_step: bool = False) -> Callable[[], None]:
+    """The bound: the two ResNet-18 feature extractors (as MXT builds them), forward + backward; with
+    ``optimizer_step`` also the fused AdamW step over their parameters."""
     encoders = {view: resnet18_features() for view in SIZES}
     images = {view: torch.randn(BATCH, 3, *size) for view, size in SIZES.items()}
     if channels_last:
         for view in SIZES:
             encoders[view].to(memory_format=torch.channels_last)
             images[view] = images[view].contiguous(memory_format=torch.channels_last)
+    parameters = [p for encoder in encoders.values() for p in encoder.parameters()]
+    optimizer = torch.optim.AdamW(parameters, lr=5e-5, weight_decay=1e-4, fused=True)
 
     def step() -> None:
+        optimizer.zero_grad(set_to_none=True)
         for view, encoder in encoders.items():
-            encoder.zero_grad(set_to_none=True)
             with autocast(bf16):
                 out = encoder(images[view])
             out.float().mean().backward()
+        if optimizer_step:
+            optimizer.step()
 
     return step
-
-
-def validation_losses(steps: int) -> dict[str, float]:
-    """Final validation loss of the same tiny-MXT run in fp32 and in bf16 (same data, seed, steps)."""
-    with tempfile.TemporaryDirectory() as tmp:
-        root = Path(tmp)
-        write_dataset(root / "robot", EMBODIMENT, 6, 24, image_size=(32, 64), seed=0)
-        out = {}
-        for precision in ("fp32", "bf16"):
-            overrides = [f"steps={steps}", f"eval_every={steps}", f"checkpoint_every={steps}", f"precision={precision}"]
-            overrides += ["eval_batches=8", "batch_size=8", "device=cpu", "optimizer.lr=1e-3", "data.val_fraction=0.34"]
-            config = load_preset("mxt-scratch-smoke", overrides)
-            result = Trainer(config, [root / "robot"], root / precision, progress=False).fit()
-            out[precision] = result.val_losses[steps]
-    return out
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=2, help="steps per timing window")
     parser.add_argument("--repeats", type=int, default=5, help="timing rounds (the median is reported)")
-    parser.add_argument("--val-steps", type=int, default=60, help="training steps of the accuracy comparison")
+    parser.add_argument("--threads", type=int, default=torch.get_num_threads(), help="torch intra-op threads")
     args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    load_before = os.getloadavg()[0]
     variants = (("fp32", False, False), ("bf16 + channels_last", True, True))
+    kinds = ("mxt", "bound", "bound + AdamW")
     steps: dict[str, Callable[[], None]] = {}
     for label, bf16, channels_last in variants:
         steps[f"mxt {label}"] = mxt_step(bf16, channels_last)
         steps[f"bound {label}"] = encoder_step(bf16, channels_last)
+        steps[f"bound + AdamW {label}"] = encoder_step(bf16, channels_last, optimizer_step=True)
     rates = interleaved_rates(steps, args.steps, args.repeats)
-    losses = validation_losses(args.val_steps)
-    gap = (losses["bf16"] - losses["fp32"]) / losses["fp32"]
 
     out = sys.stdout.write
     out("## Training\n\n")
     out(f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores (shared), ")
-    out(f"torch {torch.__version__}, {torch.get_num_threads()} threads, native CPU bf16: {cpu_has_bf16()}, ")
-    out(f"load average at the end {os.getloadavg()[0]:.1f} (other jobs share the cores).\n")
-    out(f"Command: `.venv/bin/python benchmarks/bench_training.py --steps {args.steps} --repeats {args.repeats}`.\n\n")
+    out(f"torch {torch.__version__}, {args.threads} thread(s), native CPU bf16: {cpu_has_bf16()}, ")
+    out(f"load average {load_before:.1f} before / {os.getloadavg()[0]:.1f} after (other jobs share the cores).\n")
+    out(f"Command: `.venv/bin/python benchmarks/bench_training.py --steps {args.steps} --repeats {args.repeats} ")
+    out(f"--threads {args.threads}`.\n\n")
     out(f"MXT (paper sizes), {EMBODIMENT}, batch {BATCH}, main 120x320, wrist 120x160, chunk {CHUNK}; ")
     out(f"{args.repeats} rounds, each timing {args.steps} steps of every variant in turn ")
-    out("(one in-memory batch, no data loading).\n\n")
-    out("| precision | MXT train samples/s: median (best) | bound: 2x ResNet-18 fwd+bwd: median (best) | ")
-    out("MXT / bound (median of rounds) | runs MXT; bound |\n|---|---|---|---|---|\n")
+    out("(one in-memory batch, no data loading). samples/s: median of rounds by wall clock, and by CPU time.\n\n")
+    out("| precision | step | samples/s wall | samples/s CPU | MXT / this (wall; CPU) | runs (wall) |\n")
+    out("|---|---|---|---|---|---|\n")
     for label, _, _ in variants:
-        train, bound = rates[f"mxt {label}"], rates[f"bound {label}"]
-        ratio = statistics.median(t / b for t, b in zip(train, bound, strict=True))
-        runs = ", ".join(f"{r:.1f}" for r in train) + "; " + ", ".join(f"{r:.1f}" for r in bound)
-        out(f"| {label} | {statistics.median(train):.1f} ({max(train):.1f}) | ")
-        out(f"{statistics.median(bound):.1f} ({max(bound):.1f}) | {ratio:.0%} | {runs} |\n")
-    out(f"\nbf16 vs fp32 accuracy (tiny MXT, synthetic episodes, {args.val_steps} steps, same seed and batches): ")
-    out(f"validation loss fp32 {losses['fp32']:.4f}, bf16 {losses['bf16']:.4f}, relative difference {gap:+.2%}.\n")
+        train_wall, train_cpu = rates[f"mxt {label}"]
+        for kind in kinds:
+            wall, cpu = rates[f"{kind} {label}"]
+            ratio_wall = statistics.median(t / b for t, b in zip(train_wall, wall, strict=True))
+            ratio_cpu = statistics.median(t / b for t, b in zip(train_cpu, cpu, strict=True))
+            ratios = "" if kind == "mxt" else f"{ratio_wall:.0%}; {ratio_cpu:.0%}"
+            runs = ", ".join(f"{r:.1f}" for r in wall)
+            out(f"| {label} | {kind} | {statistics.median(wall):.1f} | {statistics.median(cpu):.1f} | {ratios} ")
+            out(f"| {runs} |\n")
     return 0
 
 
