@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 from collections.abc import Sequence
 
@@ -47,10 +48,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def default_rendering() -> None:
+    """Without a display, MuJoCo renders offscreen through EGL (its default, GLFW, needs a window system).
+    Runs before any command imports mujoco; an explicit ``MUJOCO_GL`` always wins."""
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        os.environ.setdefault("MUJOCO_GL", "egl")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the process exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    default_rendering()
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s")
     for chatty in QUIET_LOGGERS:
         logging.getLogger(chatty).setLevel(logging.WARNING)

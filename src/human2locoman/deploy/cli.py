@@ -6,7 +6,6 @@ import argparse
 import contextlib
 import functools
 import logging
-import os
 from typing import Any
 
 from human2locoman.errors import ConfigError
@@ -145,7 +144,6 @@ def _make_robot(args: argparse.Namespace, embodiment: Any) -> Any:
         bridge = BridgeConfig(address=args.address, command_address=args.command_address, token=args.token,
                               fps=args.fps)  # fmt: skip
         return BridgeRobot(bridge, embodiment)
-    os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering, before mujoco loads
     logging.getLogger("OpenGL").setLevel(logging.WARNING)
     from human2locoman.sim.env import EnvConfig, H2LEnv
     from human2locoman.teleop.robots import EnvRobot

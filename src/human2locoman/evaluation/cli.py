@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import os
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +39,6 @@ def register(subparsers: Any) -> None:
 
 
 def run_eval(args: argparse.Namespace) -> int:
-    os.environ.setdefault("MUJOCO_GL", "egl")
     from human2locoman.evaluation.evaluate import EvalConfig, evaluate, label_checkpoints
     from human2locoman.evaluation.report import write_report
     from human2locoman.evaluation.rollout import RolloutConfig

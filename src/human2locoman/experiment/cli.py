@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import os
 from pathlib import Path
 from typing import Any
 
@@ -49,8 +48,7 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 def quiet_logs() -> None:
-    """Offscreen rendering by default and no INFO chatter from the simulation's libraries."""
-    os.environ.setdefault("MUJOCO_GL", "egl")
+    """No INFO chatter from the simulation's libraries."""
     for name in QUIET_LOGGERS:
         logging.getLogger(name).setLevel(logging.WARNING)
 
