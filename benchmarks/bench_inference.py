@@ -87,12 +87,13 @@ def eager_chunk(runner: InferencePolicy, policy: Policy, obs: Observation, bf16:
     return {m: runner.postprocess(m, p[0].float().numpy()) for m, p in predictions.items()}
 
 
-def variants(rng: np.random.Generator) -> list[Variant]:
+def variants(rng: np.random.Generator, size_names: list[str]) -> list[Variant]:
     embodiment = default_registry()[EMBODIMENT]
     stats = identity_statistics()
     raw = observation(rng, RAW)
     out = []
-    for size, sizes in SIZES.items():
+    for size in size_names:
+        sizes = SIZES[size]
         torch.manual_seed(0)
         policy = build_policy(
             "mxt", {"channels_last": True}, embodiments=[embodiment], image_sizes=sizes, chunk_size=CHUNK
@@ -134,7 +135,8 @@ def report(runs: list[Variant], times: list, counts: dict, args: argparse.Namesp
     lines = [
         f"Machine: {cpu}, {os.cpu_count()} logical CPUs, torch {torch.__version__} with {args.threads} thread(s), "
         f"Python {platform.python_version()}, load average {load_before:.1f} before / {os.getloadavg()[0]:.1f} after.",
-        f"Command: `.venv/bin/python benchmarks/bench_inference.py --runs {args.runs} --threads {args.threads}`.",
+        f"Command: `.venv/bin/python benchmarks/bench_inference.py --runs {args.runs} --threads {args.threads} "
+        f"--sizes {' '.join(args.sizes)}`.",
         f"MXT (paper defaults, BatchNorm backbones), {EMBODIMENT}, chunk {CHUNK}, batch 1, end to end; "
         f"median and p90 of {args.runs} interleaved rounds after {args.warmup} warm-up rounds. `eager` = the "
         "trained policy itself (channels_last, bf16 autocast); `predict_chunk` = its inference copy "
@@ -169,10 +171,11 @@ def main() -> int:
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
+    parser.add_argument("--sizes", nargs="+", choices=list(SIZES), default=list(SIZES), help="model image sizes")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     load_before = os.getloadavg()[0]
-    runs = variants(np.random.default_rng(0))
+    runs = variants(np.random.default_rng(0), args.sizes)
     times = latencies(runs, args.runs, args.warmup)
     embodiment = default_registry()[EMBODIMENT]
     counts = {}

@@ -161,7 +161,7 @@ class _Steep(torch.nn.Module):
 
     def forward(self, batch: object) -> tuple[torch.Tensor, dict[str, float]]:
         loss = 100.0 * (self.weight**2).sum()
-        return loss, {"loss": float(loss)}
+        return loss, {"loss": float(loss.detach())}
 
 
 @pytest.mark.parametrize(("clip", "norm"), [(None, 1000.0), (0.5, 0.5), (2000.0, 1000.0)])
