@@ -121,7 +121,8 @@ def h2l_eval(*argv: str) -> int:
 def test_h2l_eval_writes_the_report(trained: dict[str, Path]) -> None:
     out = trained["root"] / "cli"
     code = h2l_eval("--checkpoint", f"smoke={trained['checkpoint']}", "--task", "toy_collection", "--mode", MODE,
-                    "--rollouts", "1", "--ood-rollouts", "0", "--max-steps", "4", "--out", str(out))  # fmt: skip
+                    "--rollouts", "1", "--ood-rollouts", "0", "--max-steps", "4", "--out", str(out),
+                    "--no-progress")  # fmt: skip
     assert code == 0
     data = json.loads((out / "eval.json").read_text())
     assert data["checkpoints"][0]["metrics"]["id"]["rollouts"] == 1

@@ -35,6 +35,7 @@ def register(subparsers: Any) -> None:
                         help="temporal ensembling, weights exp(-M i) (default: off)")  # fmt: skip
     parser.add_argument("--device", default="cpu", help="torch device for the policies (default: cpu)")
     parser.add_argument("--out", type=Path, required=True, help="directory for the report")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=run_eval)
 
 
@@ -63,6 +64,7 @@ def run_eval(args: argparse.Namespace) -> int:
         seed=args.seed,
         videos=args.videos,
         val_data=args.val_data,
+        progress=not args.no_progress,
     )
     result = evaluate(config)
     paths = write_report(result, args.out)
