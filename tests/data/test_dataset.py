@@ -286,3 +286,25 @@ def test_the_dataset_sent_to_loader_workers_holds_no_torch_tensor(tmp_path: Path
     assert TensorCounter.tensors == 0
     sample = loaders.train_dataset[0]
     assert sample["mask.obs.eef"].dtype == torch.bool and sample["mask.action.gripper"].shape == (2,)
+
+
+@pytest.mark.parametrize("t", [0, 10, 17])
+def test_future_images_are_the_frames_at_the_chunks_last_step(tmp_path: Path, t: int) -> None:
+    data = write(tmp_path / "robot", episodes=1, length=20)
+    plain = build_loaders([data], config(), batch_size=2, num_workers=0, seed=0).train_dataset
+    future = build_loaders([data], config(future_images=True), batch_size=2, num_workers=0, seed=0).train_dataset
+    sample, last = future[t], min(t + 6 - 1, 19)  # chunk_size 6, episode length 20
+    assert "future.main" not in plain[t]
+    for view in ("main", "wrist"):
+        assert torch.equal(sample[f"obs.{view}"], plain[t][f"obs.{view}"])
+        assert torch.equal(sample[f"future.{view}"], plain[last][f"obs.{view}"])
+    if t == 0:  # synthetic frames move over time: the target is not the current frame
+        assert not torch.equal(sample["future.main"], sample["obs.main"])
+
+
+def test_hit_presets_ask_for_future_images() -> None:
+    from human2locoman.training.config import train_config
+    from human2locoman.training.presets import resolve
+
+    assert DataConfig(**train_config(resolve("hit-toy_collection")).data).future_images
+    assert not DataConfig(**train_config(resolve("mxt-scratch-toy_collection")).data).future_images

@@ -46,6 +46,8 @@ class DataConfig:
     ``"off"`` decodes every sample. ``skip_bad``: skip unreadable episodes with a warning.
     ``dataset_weights``: one weight per directory, the share of samples drawn from it (default:
     proportional to its frames). ``std_floor``: lower bound of every normalisation std.
+    ``future_images``: each sample also carries ``future.<view>``, the view's frame at the chunk's last
+    step ``min(t + chunk_size - 1, T - 1)`` with the same augmentation (HIT's future-feature target).
     """
 
     chunk_size: int = 60
@@ -59,6 +61,7 @@ class DataConfig:
     skip_bad: bool = False
     dataset_weights: tuple[float, ...] | None = None
     std_floor: float = DEFAULT_STD_FLOOR
+    future_images: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.chunk_size, int) or self.chunk_size < 1:
@@ -177,6 +180,7 @@ class EpisodeDataset(Dataset[dict[str, torch.Tensor]]):
             raise ConfigError("a dataset needs at least one episode")
         self.records = tuple(records)
         self.chunk_size = config.chunk_size
+        self.future_images = config.future_images
         self.augmentation = config.augmentation if augment and config.augmentation.enabled else None
         self.seed = seed
         self._frames = dict(frames)
@@ -217,14 +221,16 @@ class EpisodeDataset(Dataset[dict[str, torch.Tensor]]):
         index, epoch = (item.index, item.epoch) if isinstance(item, SampleKey) else (int(item), 0)
         episode, t = self.locate(index)
         record = self.records[episode]
-        rng = np.random.default_rng([self.seed, epoch, index]) if self.augmentation else None
         sample: dict[str, torch.Tensor] = {}
-        for view in record.views:
-            image = self._frames[view].frame(record.path, t)
-            if rng is not None and self.augmentation is not None:
-                image = self.augmentation(image, rng)
-            sample[f"obs.{view}"] = torch.from_numpy(normalize_image(image))
         start, length = int(self._starts[episode]), record.length
+        frames = {"obs": t, "future": min(t + self.chunk_size - 1, length - 1)} if self.future_images else {"obs": t}
+        for prefix, frame in frames.items():
+            rng = np.random.default_rng([self.seed, epoch, index]) if self.augmentation else None
+            for view in record.views:
+                image = self._frames[view].frame(record.path, frame)
+                if rng is not None and self.augmentation is not None:
+                    image = self.augmentation(image, rng)
+                sample[f"{prefix}.{view}"] = torch.from_numpy(normalize_image(image))
         steps = np.arange(t, t + self.chunk_size)
         rows = start + np.minimum(steps, length - 1)
         for key in self.keys:

@@ -8,8 +8,9 @@ head (detokenizers); shared: the self-attention stack and the queries (trunk).
 
 Auxiliary loss (HIT's): the feature queries predict the image feature tokens at the chunk's end, L2,
 weighted by ``feature_loss_weight``. The target is the encoder's (detached) tokens of the batch's
-``future.<view>`` images (B, 3, H, W) when given; the dataset contract has none, so otherwise the
-current frame's tokens are the target (then the loss only keeps visual content in the stack).
+``future.<view>`` images (B, 3, H, W), which the data pipeline adds with ``data.future_images`` (on in
+every HIT preset); without them the current frame's tokens are the target (then the loss only keeps
+visual content in the stack).
 """
 
 from __future__ import annotations
