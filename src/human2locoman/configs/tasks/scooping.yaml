@@ -63,10 +63,12 @@ scenes:
     bin: {center: [0.52, -0.38], half: [0.07, 0.07], z: 0.756, height: 0.08}
     shovel_area: {center: [0.43, -0.2], half: [0.12, 0.08], z: 0.75}
     shovel_yaw: 0.0
-  locoman:  # litter box and bin on the ground, the shovel on a low stand in reach of the front manipulator
+  locoman:  # litter box ahead of the right gripper on a low stand, the shovel on a stand beside it, the bin on the left
     fixtures:
-      - {name: stand, shape: box, size: [0.1, 0.06, 0.04], pos: [0.5, -0.14, 0.04], rgba: [0.35, 0.55, 0.75, 1]}
-    litter_box: {center: [0.63, 0.07], half: [0.07, 0.08], z: 0.006, height: 0.05}
-    bin: {center: [0.38, -0.3], half: [0.06, 0.06], z: 0.006, height: 0.07}
-    shovel_area: {center: [0.5, -0.14], half: [0.1, 0.06], z: 0.08}
+      - {name: box_stand, shape: box, size: [0.086, 0.062, 0.025], pos: [0.59, -0.11, 0.025], rgba: [0.35, 0.55, 0.75, 1]}
+      - {name: shovel_stand, shape: box, size: [0.08, 0.055, 0.03], pos: [0.52, -0.25, 0.03], rgba: [0.35, 0.55, 0.75, 1]}
+    litter_box: {center: [0.59, -0.11], half: [0.07, 0.05], z: 0.056, height: 0.035, friction: 0.4}
+    litter_area: {center: [0.633, -0.11], half: [0.022, 0.037]}  # room behind the clump for the blade
+    bin: {center: [0.46, 0.012], half: [0.05, 0.05], z: 0.006, height: 0.06}
+    shovel_area: {center: [0.52, -0.25], half: [0.08, 0.055], z: 0.06}
     shovel_yaw: 0.0
