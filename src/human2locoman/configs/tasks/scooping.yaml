@@ -33,11 +33,18 @@ shovel_parts:  # shared geometry (YAML anchors), the blade centred on the body: 
     - {shape: box, size: [0.035, 0.0015, 0.003], pos: [0.0, -0.0385, 0.0022]}
     - {shape: box, size: [0.0015, 0.04, 0.026], pos: [-0.0335, 0.0, 0.0252]}
     - {shape: box, size: [0.04, 0.014, 0.008], pos: [-0.0200, 0.0, 0.05], rgba: [0.1, 0.1, 0.1, 1]}
+  robot: &robot_shovel  # the standard shovel with its back plate below the handle: the gripper slides in from behind
+    - {shape: box, size: [0.04, 0.03, 0.0008], pos: [0.0, 0.0, 0.0]}
+    - {shape: box, size: [0.04, 0.0015, 0.003], pos: [0.0, 0.0285, 0.0022]}
+    - {shape: box, size: [0.04, 0.0015, 0.003], pos: [0.0, -0.0285, 0.0022]}
+    - {shape: box, size: [0.0015, 0.03, 0.0205], pos: [-0.0385, 0.0, 0.0205]}
+    - {shape: box, size: [0.04, 0.014, 0.008], pos: [-0.0250, 0.0, 0.05], rgba: [0.1, 0.45, 0.2, 1]}
 
 shovels:  # envelope half length: from the blade's centre to the handle's back end
   - {name: green_shovel, shape: box, size: [0.065, 0.03, 0.0008], rgba: [0.2, 0.65, 0.3, 1],  mass: 0.06, friction: 0.5, parts: *standard_shovel}
   - {name: blue_shovel,  shape: box, size: [0.07, 0.03, 0.0008], rgba: [0.2, 0.35, 0.85, 1],  mass: 0.065, friction: 0.5, parts: *long_shovel}
   - {name: red_shovel,   shape: box, size: [0.065, 0.03, 0.0008], rgba: [0.85, 0.2, 0.2, 1],  mass: 0.05, friction: 0.5, parts: *standard_shovel}
+  - {name: robot_shovel, shape: box, size: [0.065, 0.03, 0.0008], rgba: [0.2, 0.65, 0.3, 1],  mass: 0.06, friction: 0.5, parts: *robot_shovel}
   # out of distribution: a wide, short scoop in black
   - {name: wide_scoop,   shape: box, size: [0.06, 0.04, 0.0008], rgba: [0.1, 0.1, 0.12, 1],  mass: 0.07, friction: 0.5, parts: *wide_shovel}
 
@@ -50,8 +57,8 @@ litter:
   - {name: dark_pellet,  shape: capsule, size: [0.009, 0.006], rgba: [0.25, 0.15, 0.1, 1], mass: 0.01}
 
 sets:
-  robot: {shovels: [green_shovel], litter: [grey_clump, beige_clump]}
-  human: {shovels: [green_shovel, blue_shovel, red_shovel], litter: [grey_clump, beige_clump, white_clump, tan_clump]}
+  robot: {shovels: [robot_shovel], litter: [grey_clump, beige_clump]}
+  human: {shovels: [green_shovel, blue_shovel, red_shovel, robot_shovel], litter: [grey_clump, beige_clump, white_clump, tan_clump]}
   ood: {shovels: [wide_scoop], litter: [dark_pellet]}
 
 scenes:
@@ -65,10 +72,10 @@ scenes:
     shovel_yaw: 0.0
   locoman:  # litter box ahead of the right gripper on a low stand, the shovel on a stand beside it, the bin on the left
     fixtures:
-      - {name: box_stand, shape: box, size: [0.086, 0.062, 0.025], pos: [0.59, -0.11, 0.025], rgba: [0.35, 0.55, 0.75, 1]}
-      - {name: shovel_stand, shape: box, size: [0.08, 0.055, 0.03], pos: [0.52, -0.25, 0.03], rgba: [0.35, 0.55, 0.75, 1]}
-    litter_box: {center: [0.59, -0.11], half: [0.07, 0.05], z: 0.056, height: 0.035, friction: 0.4}
+      - {name: box_stand, shape: box, size: [0.086, 0.062, 0.032], pos: [0.59, -0.11, 0.032], rgba: [0.35, 0.55, 0.75, 1]}
+      - {name: shovel_stand, shape: box, size: [0.08, 0.055, 0.0425], pos: [0.52, -0.25, 0.0425], rgba: [0.35, 0.55, 0.75, 1]}
+    litter_box: {center: [0.59, -0.11], half: [0.07, 0.05], z: 0.07, height: 0.035, friction: 0.4}
     litter_area: {center: [0.633, -0.11], half: [0.022, 0.037]}  # room behind the clump for the blade
-    bin: {center: [0.46, 0.012], half: [0.05, 0.05], z: 0.006, height: 0.06}
-    shovel_area: {center: [0.52, -0.25], half: [0.08, 0.055], z: 0.06}
+    bin: {center: [0.52, 0.0], half: [0.045, 0.045], z: 0.006, height: 0.06}
+    shovel_area: {center: [0.52, -0.25], half: [0.08, 0.055], z: 0.085}
     shovel_yaw: 0.0

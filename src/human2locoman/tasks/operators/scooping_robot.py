@@ -23,11 +23,11 @@ from human2locoman.tasks.operators.shoe_rack import LEAN_M, LeaningRig
 from human2locoman.tasks.scooping import Scooping, blade
 from human2locoman.teleop.xr import HANDS
 
-GRIP_ABOVE_M = 0.005
-"""The gripper closes this far above the handle's centre (its pads, taller than the handle, clear the back
-plate under it)."""
-GRIP_BACK_M = 0.01
-"""... and this far behind the handle's middle."""
+GRIP_ABOVE_M = 0.006
+"""The gripper closes this far above the handle's centre (its pads, taller than the handle, clear the back plate
+under it: a shovel for the robot has its plate below the handle) ..."""
+GRIP_AHEAD_M = 0.0025
+"""... and this far ahead of the handle's middle, over the shovel's centre of mass (the grip does not sag)."""
 APPROACH_M = 0.06
 """The open gripper lines up this far behind the grasp point, then slides in along the handle."""
 SCOOP_CLEARANCE_M = 0.012
@@ -40,6 +40,15 @@ DUMP_ROLL = (0.9, 1.05)
 """As the human's (:mod:`.scooping`): the blade's front edge starts behind the clump, slides this high over
 the floor, tipped down this much (rad); at the wall it tips up and rises; it is carried this much tipped up,
 its lowest point this high over rims, and rolled this much (rad, toward the bin) to dump."""
+WALL_GAP_M = 0.003
+"""The blade slides on until its front edge is this far from the far wall (pressed into it, the clump wedges
+and is flung out as the blade rises) ..."""
+BACK_OFF_M = 0.012
+"""... and backs off to this far from it while tipping up."""
+DUMP_SHORT_M = 0.025
+"""The blade's centre stops this far short of the bin's centre (the rolled clump falls on toward it) ..."""
+TORSO_YAW = 0.15
+"""... with the torso turned this much (rad) toward the bin (the gripper reaches no further inward)."""
 
 
 class GripperToolRig(LeaningRig):
@@ -60,7 +69,7 @@ class GripperToolRig(LeaningRig):
         """How far (rad) the reset gripper points above the horizon: ``pitch = -level_pitch`` is its reset pose."""
         self.turns = turns
 
-    def turn(self, t: float) -> np.ndarray:  # type: ignore[override]
+    def gripper_turn(self, t: float) -> np.ndarray:
         """``(3, 3)`` world rotation of the gripper from its reset pose at time ``t``."""
         roll, yaw, pitch = self.turns.at(t)[0]
         rolled = geometry.axis_angle_to_matrix(roll * self.axis)
@@ -69,7 +78,7 @@ class GripperToolRig(LeaningRig):
 
     def wrist(self, hand: str, grasp_point: np.ndarray, t: float) -> np.ndarray:
         base = super().wrist(hand, grasp_point, t)
-        return geometry.make_pose(self.eef0.T @ self.turn(t) @ self.eef0, base[:3, 3])
+        return geometry.make_pose(self.eef0.T @ self.gripper_turn(t) @ self.eef0, base[:3, 3])
 
 
 def scooping_robot_operator(task: Scooping, plan: EpisodePlan, env: Any) -> PathOperator:
@@ -86,19 +95,25 @@ def scooping_robot_operator(task: Scooping, plan: EpisodePlan, env: Any) -> Path
     def unified(point: np.ndarray) -> np.ndarray:
         return geometry.transform_points(to_unified, np.asarray(point, dtype=np.float64)[None])[0]
 
-    _plan_path(path, task, plan, rng, style, unified, hand)
+    _plan_path(path, rig, task, plan, rng, style, unified)
     return PathOperator(rig, {hand: path.hand}, {hand: style})
 
 
 def _plan_path(
-    path: ToolPath, task: Scooping, plan: EpisodePlan, rng: np.random.Generator, style: Style, unified: Any, hand: str
+    path: ToolPath,
+    rig: GripperToolRig,
+    task: Scooping,
+    plan: EpisodePlan,
+    rng: np.random.Generator,
+    style: Style,
+    unified: Any,
 ) -> None:
     """Keyframe ``path`` (world points through ``unified``) from its start: the whole demonstration."""
     shovel, clump = plan.targets["shovel"], plan.targets["litter"]
     blade_part, handle = blade(shovel), shovel.parts[-1]
-    side = 1.0 if hand == "right" else -1.0
+    side = 1.0 if task.hand == "right" else -1.0
     lateral = side * (handle.size[1] + RobotPad.clearance - RobotPad.offset)
-    grip_local = np.array(handle.pos) + np.array([-GRIP_BACK_M, lateral, GRIP_ABOVE_M])
+    grip_local = np.array(handle.pos) + np.array([GRIP_AHEAD_M, lateral, GRIP_ABOVE_M])
     yaw = float(plan.object_poses[shovel.name][5])
     bx, _, bz = blade_part.size
 
@@ -112,22 +127,23 @@ def _plan_path(
 
     up = np.array([0.0, 0.0, 1.0])
     rest = plan.object_poses[shovel.name]
-    along = geometry.rot_z(yaw)[:, 0]
     rest_grasp = rest[:3] + geometry.rot_z(yaw) @ grip_local
-    behind = rest_grasp - APPROACH_M * along
+    behind = rest_grasp - APPROACH_M * geometry.rot_z(yaw)[:, 0]
     litter = plan.object_poses[clump.name][:3]
     floor = task.litter_box.z + BLADE_LIFT_M
     pitch = float(rng.uniform(*SCOOP_PITCH))
     scoop_start = grasp_for(np.array([litter[0] - clump.radius - SCOOP_CLEARANCE_M, litter[1], floor]), pitch)
     far_wall = task.litter_box.center[0] + task.litter_box.half[0]
-    scoop_end = grasp_for(np.array([far_wall, litter[1], floor]), pitch)
+    scoop_end = grasp_for(np.array([far_wall - WALL_GAP_M, litter[1], floor]), pitch)
     carry = float(rng.uniform(*CARRY_PITCH))
-    scooped = grasp_for(np.array([far_wall - 0.002, litter[1], floor + SCOOP_RISE_M]), carry)
+    scooped = grasp_for(np.array([far_wall - BACK_OFF_M, litter[1], floor + SCOOP_RISE_M]), carry)
     above_box = (task.litter_box.height + RIM_CLEARANCE_M) * up
     bin_top = task.bin.z + task.bin.height + RIM_CLEARANCE_M
-    over_bin = grasp_for(np.array([task.bin.center[0] + bx, task.bin.center[1], bin_top]), 0.0)
+    toward_bin = float(np.sign(task.bin.center[1] - litter[1]))
+    dump_at = np.array([task.bin.center[0] + bx, task.bin.center[1] - toward_bin * DUMP_SHORT_M, bin_top])
+    over_bin = grasp_for(dump_at, 0.0)
     over_bin[2] = max(over_bin[2], scooped[2] + above_box[2])
-    roll = float(rng.uniform(*DUMP_ROLL)) * (-1.0 if task.bin.center[1] > litter[1] else 1.0)
+    roll = -toward_bin * float(rng.uniform(*DUMP_ROLL))
     level, aligned = (0.0, yaw, 0.0), (0.0, 0.0, 0.0)
     tipped, held = (0.0, 0.0, pitch), (0.0, 0.0, carry)
 
@@ -142,9 +158,11 @@ def _plan_path(
     path.add(seconds(1.4), unified(scoop_end), False, tipped).hold(style.pause_s, False)
     path.add(seconds(0.7), unified(scooped), False, held).hold(0.2, False)
     path.add(seconds(1.0), unified(scooped + above_box), False, held)
+    rig.turn(toward_bin * TORSO_YAW, path.hand.end_s)
     path.add(seconds(1.4), unified(over_bin), False, held).hold(style.pause_s, False)
     path.add(seconds(0.8), unified(over_bin), False, (roll, 0.0, carry)).hold(seconds(0.6), False)
     path.add(seconds(0.8), unified(over_bin), False, aligned)
+    rig.turn(0.0, path.hand.end_s)
     path.add(seconds(1.2), unified(rest_grasp + np.array([0.0, 0.0, over_bin[2] - rest_grasp[2]])), False, level)
     path.add(seconds(0.8), unified(rest_grasp + 0.002 * up), False, level).hold(style.pause_s, False)
     path.hold(seconds(0.5), True).hold(0.2, True)
