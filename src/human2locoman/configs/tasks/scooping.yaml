@@ -75,7 +75,7 @@ scenes:
       - {name: box_stand, shape: box, size: [0.086, 0.062, 0.032], pos: [0.59, -0.11, 0.032], rgba: [0.35, 0.55, 0.75, 1]}
       - {name: shovel_stand, shape: box, size: [0.08, 0.055, 0.0425], pos: [0.52, -0.25, 0.0425], rgba: [0.35, 0.55, 0.75, 1]}
     litter_box: {center: [0.59, -0.11], half: [0.07, 0.05], z: 0.07, height: 0.035, friction: 0.4}
-    litter_area: {center: [0.633, -0.11], half: [0.022, 0.037]}  # room behind the clump for the blade
+    litter_area: {center: [0.633, -0.11], half: [0.022, 0.028]}  # room behind the clump for the blade, and beside it
     bin: {center: [0.52, 0.0], half: [0.045, 0.045], z: 0.006, height: 0.06}
     shovel_area: {center: [0.52, -0.25], half: [0.08, 0.055], z: 0.085}
     shovel_yaw: 0.0

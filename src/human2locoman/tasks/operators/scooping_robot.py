@@ -36,7 +36,7 @@ SCOOP_PITCH = (0.0, 0.04)
 SCOOP_RISE_M = 0.008
 CARRY_PITCH = (-0.2, -0.14)
 RIM_CLEARANCE_M = 0.03
-DUMP_ROLL = (0.9, 1.05)
+DUMP_ROLL = (1.05, 1.2)
 """As the human's (:mod:`.scooping`): the blade's front edge starts behind the clump, slides this high over
 the floor, tipped down this much (rad); at the wall it tips up and rises; it is carried this much tipped up,
 its lowest point this high over rims, and rolled this much (rad, toward the bin) to dump."""
