@@ -31,7 +31,7 @@ cups:
 balls:
   - {name: orange_ball, size: [0.014], rgba: [1.0, 0.55, 0.1, 1],  mass: 0.0027, friction: 0.8}
   - {name: white_ball,  size: [0.014], rgba: [0.97, 0.97, 0.97, 1], mass: 0.0027, friction: 0.8}
-  - {name: small_orange_ball, size: [0.006], rgba: [1.0, 0.55, 0.1, 1], mass: 0.001, friction: 0.8}  # the robot's
+  - {name: small_orange_ball, size: [0.0045], rgba: [1.0, 0.55, 0.1, 1], mass: 0.0008, friction: 0.8}  # the robot's
   - {name: green_ball,  size: [0.012], rgba: [0.3, 0.9, 0.3, 1],  mass: 0.0035, friction: 0.8,
      texture: {kind: checker, rgb1: [0.3, 0.9, 0.3], rgb2: [0.95, 0.95, 0.95]}}
 

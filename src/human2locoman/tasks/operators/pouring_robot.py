@@ -46,12 +46,12 @@ class RobotPourStyle:
     grip_behind_m: float = 0.003
     lift_m: float = 0.055
     station_y_m: tuple[float, float] = (0.0, 0.01)
-    lip_above_m: tuple[float, float] = (0.022, 0.026)
+    lip_above_m: tuple[float, float] = (0.017, 0.021)
     lip_back_m: float = 0.01
     seated_behind_m: float = 0.014
     park_outward_m: tuple[float, float] = (0.04, 0.05)
     clearance_m: float = 0.02
-    tilt: tuple[float, float] = (1.72, 1.8)
+    tilt: tuple[float, float] = (1.7, 1.76)
     tilt_s: float = 2.0
 
 
