@@ -99,9 +99,12 @@ def handle_grasp(shovel: Item) -> np.ndarray:
 
 
 def scooping_operator(task: Scooping, plan: EpisodePlan, env: Any) -> PathOperator:
-    """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
+    """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses); LocoMan's is
+    :func:`.scooping_robot.scooping_robot_operator`."""
     if env.config.embodiment != "human":
-        raise ConfigError("scooping: the scripted operator drives the human embodiment only (no LocoMan yet)")
+        from human2locoman.tasks.operators.scooping_robot import scooping_robot_operator
+
+        return scooping_robot_operator(task, plan, env)
     rng = np.random.default_rng([plan.seed, 0x5C0])
     shovel, hand = plan.targets["shovel"], task.hand
     yaw = float(plan.object_poses[shovel.name][5])

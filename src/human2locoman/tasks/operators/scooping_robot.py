@@ -18,7 +18,7 @@ from human2locoman import geometry
 from human2locoman.tasks.base import EpisodePlan
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import PathOperator
-from human2locoman.tasks.operators.scooping import ToolPath
+from human2locoman.tasks.operators.scooping import ToolPath, handle_grasp
 from human2locoman.tasks.operators.shoe_rack import LEAN_M, LeaningRig
 from human2locoman.tasks.scooping import Scooping, blade
 from human2locoman.teleop.xr import HANDS
@@ -83,6 +83,7 @@ class GripperToolRig(LeaningRig):
 
 def scooping_robot_operator(task: Scooping, plan: EpisodePlan, env: Any) -> PathOperator:
     """LocoMan's demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
+    handle_grasp(plan.targets["shovel"])  # the shovel has a handle
     rng = np.random.default_rng([plan.seed, 0x5C1])
     hand = task.hand
     turns = HandPath()
