@@ -1,10 +1,12 @@
 """LocoMan's scripted pouring demonstrator (sitting, both grippers), through eq. 1 and the whole-body controller.
 
-Each gripper comes down from above over its cup, closes across the cup below the rim (its jaws close along y)
-and lifts it. The receiver is put back down on the bench a little inward and let go; the source is carried
-inward over it and rolled inward (about the forward axis, about its grasp point) so that its low lip comes over
-the receiver's mouth and the ball rolls out and drops in; it rolls back, goes back to its spot and is put down.
-The sitting robot rolls its grippers inward only so far (``ROBOT_POUR.tilt``), so its cups are shallow.
+Both grippers come down from above over their cups (on a narrow bench under the resting grippers), close
+gently across them below the rim (the jaws close along y) and lift them. The source's hand parks its cup a
+little outward (both front legs near the middle collide); the receiver is put down in the middle and let go,
+and its hand goes back to rest. The source is carried over the receiver and rolled *outward* past the
+horizontal about the forward axis through its grasp point (inward the sitting robot rolls only ~57 deg, and a
+ball leaves a cup only past 90 deg), so that its low lip lies over the receiver's mouth; the ball rolls out and
+drops in. It rolls back, goes back to its spot and is put down.
 
 :class:`RollingRig` turns the XR wrist so that the gripper rolls about a world axis while the grasp point stays
 on the path (eq. 1 maps the wrist's rotation relative to its reset onto the gripper's reset orientation).
@@ -37,10 +39,12 @@ INWARD: dict[str, np.ndarray] = {"right": np.array([0.0, 1.0, 0.0]), "left": np.
 
 @dataclass(frozen=True)
 class RobotPourStyle:
-    """How LocoMan holds and pours (m, rad, s): it grips ``grip_below_rim`` under the rim and lifts by ``lift_m``;
-    the receiver is put down ``station_inward_m`` inward of its spot; the source's low lip comes ``lip_above_m``
-    over the receiver's rim and ``lip_outward_m`` to the source's side of its axis, rolled inward by ``tilt``
-    (drawn) over ``tilt_s``."""
+    """How LocoMan holds and pours (m, rad, s): it grips ``grip_below_rim`` under the rim and ``grip_behind_m``
+    ahead of the cup's axis, lifts by ``lift_m``; the source is parked ``park_outward_m`` outward; the receiver is
+    put down ``station_y_m`` to its own side of the middle. The source comes ``clearance_m`` over the receiver's
+    rim, then its low lip ``lip_above_m`` over that rim and ``lip_back_m`` to the source's side of the receiver's
+    axis (the ball keeps going outward as it falls), ``seated_behind_m`` further forward (a held cup sits that
+    far behind the grasp point, pressed towards the palm), rolled outward by ``tilt`` (drawn) over ``tilt_s``."""
 
     grip_below_rim: float = 0.012
     grip_behind_m: float = 0.003
@@ -118,7 +122,7 @@ def robot_pouring_operator(task: Pouring, plan: EpisodePlan, env: Any) -> PathOp
     lip = np.array([station[0], station[1], rim]) + pour.lip_back_m * INWARD[source]
     lip += float(rng.uniform(*pour.lip_above_m)) * UP + rng.uniform(-0.003, 0.003) * FORWARD
     lip += pour.seated_behind_m * FORWARD
-    pour_grasp = lip - pour.grip_below_rim * axis - (cups[source].radius - cups_wall(task, cups[source])) * low_side
+    pour_grasp = lip - pour.grip_below_rim * axis - (cups[source].radius - cup_wall(task, cups[source])) * low_side
     clear = rim + 2.0 * cups[source].half_height - pour.grip_below_rim + pour.clearance_m
     above = np.array([*pour_grasp[:2], max(clear, pour_grasp[2])])
     moves.hold(source, max(moves.paths[receiver].end_s - moves.paths[source].end_s, 0.0), False)
@@ -160,6 +164,6 @@ def _set_down(moves: Choreography, hand: str, grasp: np.ndarray, rig: RobotRig) 
     return clear_s
 
 
-def cups_wall(task: Pouring, cup: Item) -> float:
+def cup_wall(task: Pouring, cup: Item) -> float:
     """The side wall's thickness (m) of ``cup``."""
     return task.cavities[cup.name].wall
