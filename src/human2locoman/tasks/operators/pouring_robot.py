@@ -55,7 +55,7 @@ class RobotPourStyle:
     seated_behind_m: float = 0.014
     park_outward_m: tuple[float, float] = (0.04, 0.05)
     clearance_m: float = 0.02
-    tilt: tuple[float, float] = (1.7, 1.76)
+    tilt: tuple[float, float] = (1.74, 1.8)
     tilt_s: float = 2.0
 
 
@@ -129,7 +129,7 @@ def robot_pouring_operator(task: Pouring, plan: EpisodePlan, env: Any) -> PathOp
     moves.carry(source, above)
     moves.hold(source, styles[source].pause_s, False)
     moves.add(source, pour.tilt_s, pour_grasp, False, tilt)
-    moves.hold(source, float(rng.uniform(0.8, 1.1)), False)
+    moves.hold(source, float(rng.uniform(1.3, 1.6)), False)
     moves.add(source, 0.9, above, False, 0.0)
     moves.carry(source, grasps[source] + pour.lift_m * UP)
     _set_down(moves, source, grasps[source], rig)
