@@ -15,12 +15,6 @@ cups:
   - {name: yellow_cup, size: [0.032, 0.045], rgba: [0.95, 0.85, 0.15, 1], mass: 0.05}
   - {name: green_cup,  size: [0.034, 0.042], rgba: [0.25, 0.7, 0.3, 1],   mass: 0.05}
   - {name: pink_cup,   size: [0.033, 0.04],  rgba: [0.95, 0.5, 0.7, 1],   mass: 0.05}
-  # the robot's cups: a little narrower than the sitting robot's jaws are when their pads close parallel (3 cm
-  # apart), so the closing jaw presses them back into the gripper, not out of it; the robot pours by rolling its
-  # gripper outwards past the horizontal
-  - {name: robot_red_cup,   size: [0.0135, 0.025], rgba: [0.85, 0.2, 0.2, 1],  mass: 0.02, wall: 0.0025, friction: 1.5}
-  - {name: robot_blue_cup,  size: [0.0135, 0.025], rgba: [0.2, 0.35, 0.85, 1], mass: 0.02, wall: 0.0025, friction: 1.5}
-  - {name: robot_white_cup, size: [0.014, 0.024],  rgba: [0.93, 0.93, 0.9, 1], mass: 0.02, wall: 0.0025, friction: 1.5}
   # out of distribution: other shapes, colours and textures: a tall narrow glass (translucent, gradient),
   # a wide low mug (dark, speckled)
   - {name: tall_glass, size: [0.03, 0.055], rgba: [0.7, 0.9, 0.95, 0.6], mass: 0.06, wall: 0.0025,
@@ -31,12 +25,11 @@ cups:
 balls:
   - {name: orange_ball, size: [0.014], rgba: [1.0, 0.55, 0.1, 1],  mass: 0.0027, friction: 0.8}
   - {name: white_ball,  size: [0.014], rgba: [0.97, 0.97, 0.97, 1], mass: 0.0027, friction: 0.8}
-  - {name: small_orange_ball, size: [0.0045], rgba: [1.0, 0.55, 0.1, 1], mass: 0.0008, friction: 0.8}  # the robot's
   - {name: green_ball,  size: [0.012], rgba: [0.3, 0.9, 0.3, 1],  mass: 0.0035, friction: 0.8,
      texture: {kind: checker, rgb1: [0.3, 0.9, 0.3], rgb2: [0.95, 0.95, 0.95]}}
 
 sets:
-  robot: {cups: [robot_red_cup, robot_blue_cup, robot_white_cup], balls: [small_orange_ball]}
+  robot: {cups: [red_cup, blue_cup, white_cup], balls: [orange_ball]}
   human: {cups: [red_cup, blue_cup, white_cup, yellow_cup, green_cup, pink_cup], balls: [orange_ball, white_ball]}
   ood: {cups: [tall_glass, wide_mug], balls: [green_ball]}
 
@@ -45,7 +38,7 @@ scenes:
     fixtures:
       - {name: table, shape: box, size: [0.3, 0.5, 0.375], pos: [0.6, 0.0, 0.375], rgba: [0.55, 0.4, 0.3, 1]}
     areas: [{center: [0.47, -0.2], half: [0.07, 0.08], z: 0.75}, {center: [0.47, 0.2], half: [0.07, 0.08], z: 0.75}]
-  locoman:  # sitting: a narrow bench across the front, its cups under the resting grippers (their palms pass behind)
+  locoman:  # a low table in front of the two loco-manipulators
     fixtures:
-      - {name: table, shape: box, size: [0.02, 0.14, 0.105], pos: [0.58, 0.0, 0.105], rgba: [0.55, 0.4, 0.3, 1]}
-    areas: [{center: [0.58, -0.085], half: [0.02, 0.035], z: 0.21}, {center: [0.58, 0.085], half: [0.02, 0.035], z: 0.21}]
+      - {name: table, shape: box, size: [0.12, 0.32, 0.09], pos: [0.74, 0.0, 0.09], rgba: [0.55, 0.4, 0.3, 1]}
+    areas: [{center: [0.71, -0.17], half: [0.045, 0.06], z: 0.18}, {center: [0.71, 0.17], half: [0.045, 0.06], z: 0.18}]
