@@ -175,5 +175,5 @@ class RobotPad:
     ``clearance`` away from it; a held shovel is lifted ``lift`` off its stand."""
 
     offset = 0.015
-    clearance = 0.002
+    clearance = 0.004
     lift = 0.04
