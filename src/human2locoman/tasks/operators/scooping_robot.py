@@ -1,10 +1,11 @@
 """LocoMan's scripted scooping demonstrator, through eq. 1, the safety filter and the whole-body controller.
 
 The robot stands on three legs, leans in (:class:`LeaningRig`) and holds the shovel's handle in its
-forward-pointing gripper: it comes in from behind along the handle, closes on it, carries the shovel to the
-litter box (raised on a stand in the robot scene, in the gripper's reach), lowers the blade behind the
-clump, slides it to the far wall (the clump rides onto the thin blade), tips it up and lifts it out, rolls
-it over the bin, rolls it back and puts it back on its stand. The gripper holds the shovel rigidly, so every
+forward-pointing gripper: it comes in from behind along the handle (a robot shovel's back plate stays below
+the pads), closes on it over the shovel's centre of mass, carries the shovel to the litter box (raised on a
+stand in the robot scene, in the gripper's reach), lowers the blade behind the clump, slides it almost to the
+far wall (the clump rides onto the thin blade), tips it up and lifts it out, turns its torso toward the bin,
+rolls the shovel over it, rolls it back and puts it back on its stand. The gripper holds the shovel rigidly, so every
 pose of the tool is a turn of the gripper about its grasp point (:class:`GripperToolRig`).
 """
 
@@ -29,7 +30,9 @@ under it: a shovel for the robot has its plate below the handle) ..."""
 GRIP_AHEAD_M = 0.0025
 """... and this far ahead of the handle's middle, over the shovel's centre of mass (the grip does not sag)."""
 APPROACH_M = 0.06
-"""The open gripper lines up this far behind the grasp point, then slides in along the handle."""
+"""The open gripper lines up this far behind the grasp point, then slides in along the handle ..."""
+LIFT_M = 0.04
+"""... and, closed, lifts the shovel this much off its stand."""
 SCOOP_CLEARANCE_M = 0.012
 BLADE_LIFT_M = 0.001
 SCOOP_PITCH = (0.0, 0.04)
@@ -113,7 +116,7 @@ def _plan_path(
     shovel, clump = plan.targets["shovel"], plan.targets["litter"]
     blade_part, handle = blade(shovel), shovel.parts[-1]
     side = 1.0 if task.hand == "right" else -1.0
-    lateral = side * (handle.size[1] + RobotPad.clearance - RobotPad.offset)
+    lateral = side * (handle.size[1] + rig.pad_clearance_m - rig.pad_offset_m)  # the handle against the fixed pad
     grip_local = np.array(handle.pos) + np.array([GRIP_AHEAD_M, lateral, GRIP_ABOVE_M])
     yaw = float(plan.object_poses[shovel.name][5])
     bx, _, bz = blade_part.size
@@ -145,14 +148,14 @@ def _plan_path(
     over_bin = grasp_for(dump_at, 0.0)
     over_bin[2] = max(over_bin[2], scooped[2] + above_box[2])
     roll = -toward_bin * float(rng.uniform(*DUMP_ROLL))
-    level, aligned = (0.0, yaw, 0.0), (0.0, 0.0, 0.0)
+    on_stand, aligned = (0.0, yaw, 0.0), (0.0, 0.0, 0.0)
     tipped, held = (0.0, 0.0, pitch), (0.0, 0.0, carry)
 
-    path.add(seconds(1.0), unified(behind + style.hover_m * up), False, level)
-    path.add(seconds(0.5), unified(behind), True, level).hold(style.pause_s, True)
-    path.add(seconds(0.8), unified(rest_grasp), True, level).hold(0.15, True)
+    path.add(seconds(1.0), unified(behind + style.hover_m * up), False, on_stand)
+    path.add(seconds(0.5), unified(behind), True, on_stand).hold(style.pause_s, True)
+    path.add(seconds(0.8), unified(rest_grasp), True, on_stand).hold(0.15, True)
     path.hold(seconds(0.8), False).hold(style.pause_s, False)
-    path.add(seconds(0.6), unified(rest_grasp + RobotPad.lift * up), False, level)
+    path.add(seconds(0.6), unified(rest_grasp + LIFT_M * up), False, on_stand)
     path.add(seconds(1.0), unified(scoop_start + above_box), False, aligned)
     path.add(seconds(0.5), unified(scoop_start + 0.3 * above_box), False, tipped).hold(style.pause_s, False)
     path.add(seconds(0.5), unified(scoop_start), False, tipped).hold(0.2, False)
@@ -164,16 +167,7 @@ def _plan_path(
     path.add(seconds(0.8), unified(over_bin), False, (roll, 0.0, carry)).hold(seconds(0.6), False)
     path.add(seconds(0.8), unified(over_bin), False, aligned)
     rig.turn(0.0, path.hand.end_s)
-    path.add(seconds(1.2), unified(rest_grasp + np.array([0.0, 0.0, over_bin[2] - rest_grasp[2]])), False, level)
-    path.add(seconds(0.8), unified(rest_grasp + 0.002 * up), False, level).hold(style.pause_s, False)
+    path.add(seconds(1.2), unified(rest_grasp + np.array([0.0, 0.0, over_bin[2] - rest_grasp[2]])), False, on_stand)
+    path.add(seconds(0.8), unified(rest_grasp + 0.002 * up), False, on_stand).hold(style.pause_s, False)
     path.hold(seconds(0.5), True).hold(0.2, True)
-    path.add(seconds(0.7), unified(behind), True, level)
-
-
-class RobotPad:
-    """Where the right gripper's fixed pad is (m): ``offset`` to the side of the eef site, closed on a handle
-    ``clearance`` away from it; a held shovel is lifted ``lift`` off its stand."""
-
-    offset = 0.015
-    clearance = 0.004
-    lift = 0.04
+    path.add(seconds(0.7), unified(behind), True, on_stand)
