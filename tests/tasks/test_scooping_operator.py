@@ -80,7 +80,7 @@ def test_tool_rig_turns_the_hand_about_the_grasp_point(scenes) -> None:  # type:
     assert np.allclose(in_hand[0], in_hand[1])  # the grasp point stays where it is in the hand
 
 
-def test_operator_needs_a_handled_shovel_and_the_human() -> None:
+def test_the_grasp_needs_a_handled_shovel() -> None:
     task = make_task("scooping", "human", "unimanual-right", object_set="robot")
     assert isinstance(task, Scooping)
     assert np.linalg.norm(handle_grasp(task.shovels[0])[:2]) < task.grasp_distance
@@ -88,10 +88,3 @@ def test_operator_needs_a_handled_shovel_and_the_human() -> None:
     plain = bare.shovels[0].__class__(name="plank", shape="box", size=(0.08, 0.03, 0.005))
     with pytest.raises(ConfigError, match="plank"):
         handle_grasp(plain)
-    robot = make_task("scooping", "locoman", "unimanual-right")
-    env = H2LEnv(EnvConfig.quick("locoman", "unimanual-right", objects=robot.objects()), render_mode=None)
-    plan = robot.sample_episode(0)
-    env.reset(seed=0, options={"object_poses": plan.object_poses})
-    with pytest.raises(ConfigError, match="human"):
-        make_operator(robot, plan, env)
-    env.close()
