@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -247,3 +248,10 @@ def test_batched_shapes_and_validity_checks() -> None:
     assert not g.is_rotation(matrices * 1.01)
     assert not g.is_rotation(-np.eye(3))
     assert not g.is_pose(np.full((4, 4), np.nan))
+
+
+def test_tilt_is_the_angle_between_the_body_and_world_z_axes() -> None:
+    assert g.tilt(np.eye(3)) == pytest.approx(0.0)
+    assert g.tilt(g.rot_x(0.3) @ g.rot_z(1.1)) == pytest.approx(0.3)
+    assert g.tilt(g.rot_z(0.7) @ g.rot_y(-2.5)) == pytest.approx(2.5)
+    assert g.tilt(np.stack([np.eye(3), g.rot_x(np.pi)])) == pytest.approx([0.0, np.pi])

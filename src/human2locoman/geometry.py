@@ -205,6 +205,11 @@ def rotation_angle(r1: ArrayLike, r2: ArrayLike) -> Array:
     return np.arccos(np.clip(cos, -1.0, 1.0))
 
 
+def tilt(rotation: ArrayLike) -> Array:
+    """Angle in [0, pi] between a body's z axis and the world's z axis, from its rotation ``(..., 3, 3)``."""
+    return np.arccos(np.clip(np.asarray(rotation, dtype=np.float64)[..., 2, 2], -1.0, 1.0))
+
+
 def skew(v: ArrayLike) -> Array:
     """``(..., 3)`` -> the cross-product matrix ``(..., 3, 3)``."""
     a = np.asarray(v, dtype=np.float64)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from human2locoman.errors import ConfigError
-from human2locoman.tasks.base import Area, SubstepMonitor, body_position, sample_positions
+from human2locoman.tasks.base import Area, SubstepMonitor, body_position, chosen, sample_positions
 from human2locoman.tasks.registry import load_config, make_task
 from human2locoman.tasks.toy_collection import ToyCollection
 
@@ -127,3 +127,14 @@ def test_placed_toys_rest_where_they_were_put_while_the_embodiment_holds_still(b
                 assert np.linalg.norm(body_position(env, toy.name) - placed[:3]) < 0.01, (seed, toy.name)
     finally:
         env.close()
+
+
+def test_chosen_picks_named_items_in_order_and_names_the_faults() -> None:
+    items = {"a": 1, "b": 2, "c": 3}
+    assert chosen(items, ["c", "a"], "sets.robot") == (3, 1)
+    with pytest.raises(ConfigError, match=r"sets\.robot names unknown objects \['z'\]"):
+        chosen(items, ["a", "z"], "sets.robot")
+    with pytest.raises(ConfigError, match=r"sets\.robot needs at least 2"):
+        chosen(items, ["a"], "sets.robot", least=2)
+    with pytest.raises(ConfigError, match="needs at least 1"):
+        chosen(items, None, "sets.robot")

@@ -14,7 +14,7 @@ from __future__ import annotations
 import abc
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import mujoco
 import numpy as np
@@ -206,6 +206,21 @@ def fixture_from_dict(raw: dict[str, Any], where: str) -> ObjectSpec:
         )
     except KeyError as missing:
         raise ConfigError(f"{where}: missing key {missing}") from None
+
+
+_Named = TypeVar("_Named")
+
+
+def chosen(items: Mapping[str, _Named], names: Any, where: str, least: int = 1) -> tuple[_Named, ...]:
+    """The ``items`` that ``names`` (a config list at ``where``) picks, in its order; a ConfigError when it names
+    an unknown one or picks fewer than ``least``."""
+    names = list(names or [])
+    missing = [name for name in names if name not in items]
+    if missing:
+        raise ConfigError(f"{where} names unknown objects {missing} (known: {sorted(items)})")
+    if len(names) < least:
+        raise ConfigError(f"{where} needs at least {least} object(s), got {len(names)}")
+    return tuple(items[name] for name in names)
 
 
 def sample_positions(

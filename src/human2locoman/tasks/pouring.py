@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from human2locoman import geometry
 from human2locoman.errors import ConfigError
 from human2locoman.sim.scene import ObjectSpec, hollow_cylinder_parts
 from human2locoman.tasks.base import (
@@ -29,6 +30,7 @@ from human2locoman.tasks.base import (
     Item,
     Task,
     body_position,
+    chosen,
     fixture_from_dict,
     grasp_point,
     park_pose,
@@ -98,16 +100,6 @@ def _cups(config: dict[str, Any]) -> tuple[dict[str, Item], dict[str, Cavity]]:
     return items, cavities
 
 
-def _chosen(items: dict[str, Item], names: Any, where: str, least: int) -> tuple[Item, ...]:
-    names = list(names or [])
-    missing = [name for name in names if name not in items]
-    if missing:
-        raise ConfigError(f"pouring: {where} names unknown objects {missing}")
-    if len(names) < least:
-        raise ConfigError(f"pouring: {where} needs at least {least} object(s)")
-    return tuple(items[name] for name in names)
-
-
 class Pouring(Task):
     """Bimanual pouring for ``body`` with the cups and balls of ``object_set``."""
 
@@ -122,10 +114,10 @@ class Pouring(Task):
         sets = config.get("sets", {})
         if object_set not in sets:
             raise ConfigError(f"pouring: unknown object set {object_set!r} (known: {sorted(sets)})")
-        chosen = sets[object_set] or {}
+        picked = sets[object_set] or {}
         cups, self.cavities = _cups(config)
-        self.cups = _chosen(cups, chosen.get("cups"), f"sets.{object_set}.cups", 2)
-        self.balls = _chosen(_items(config, "balls", "sphere"), chosen.get("balls"), f"sets.{object_set}.balls", 1)
+        self.cups = chosen(cups, picked.get("cups"), f"pouring: sets.{object_set}.cups", 2)
+        self.balls = chosen(_items(config, "balls", "sphere"), picked.get("balls"), f"pouring: sets.{object_set}.balls")
         self.lift = float(config.get("lift", 0.04))
         self.grasp_distance = float(config.get("grasp_distance", 0.08))
         self.upright_tilt = float(config.get("upright_tilt", 0.25))
@@ -184,7 +176,7 @@ class Pouring(Task):
             position = body_position(env, cup.name)
             rest_z = plan.object_poses[cup.name][2]
             gap = float(np.linalg.norm(position - grasp_point(env, hand)))
-            tilt = float(np.arccos(np.clip(body_rotation(env, cup.name)[2, 2], -1.0, 1.0)))
+            tilt = float(geometry.tilt(body_rotation(env, cup.name)))
             if not (position[2] - rest_z >= self.lift and gap <= self.grasp_distance):
                 held = False
                 why["pick_up"] = (

@@ -29,6 +29,7 @@ from human2locoman.tasks.base import (
     Item,
     Task,
     body_position,
+    chosen,
     fixture_from_dict,
     grasp_point,
     park_pose,
@@ -45,11 +46,6 @@ OVER_BIN_MARGIN_M = 0.02
 def blade(shovel: Item) -> GeomPart:
     """The blade of ``shovel``: its first part, or the whole box of a single-box shovel."""
     return shovel.parts[0] if shovel.parts else GeomPart("box", shovel.size)
-
-
-def tilt_of(rotation: np.ndarray) -> float:
-    """Angle (rad) between a body's z axis (``rotation (3, 3)``) and the world's."""
-    return float(np.arccos(np.clip(rotation[2, 2], -1.0, 1.0)))
 
 
 def _mirror_y(spec: ObjectSpec) -> ObjectSpec:
@@ -84,9 +80,9 @@ class Scooping(Task):
         sets = config.get("sets", {})
         if object_set not in sets:
             raise ConfigError(f"scooping: unknown object set {object_set!r} (known: {sorted(sets)})")
-        chosen = sets[object_set] or {}
-        self.shovels = self._chosen(_items(config, "shovels"), chosen.get("shovels"), f"sets.{object_set}.shovels")
-        self.litter = self._chosen(_items(config, "litter"), chosen.get("litter"), f"sets.{object_set}.litter")
+        picked = sets[object_set] or {}
+        self.shovels = chosen(_items(config, "shovels"), picked.get("shovels"), f"scooping: sets.{object_set}.shovels")
+        self.litter = chosen(_items(config, "litter"), picked.get("litter"), f"scooping: sets.{object_set}.litter")
         if any(s.shape != "box" or blade(s).shape != "box" for s in self.shovels):
             raise ConfigError("scooping: a shovel's envelope and its blade (its first part) are boxes")
         self.lift = float(config.get("lift", 0.02))
@@ -100,14 +96,6 @@ class Scooping(Task):
         if self.flat_tilt >= self.tilt_angle or self.rest_tolerance >= self.lift:
             raise ConfigError("scooping: flat_tilt must be below tilt_angle and rest_tolerance below lift")
         self._layout(config.get("scenes", {}), body, mode == "unimanual-left")
-
-    @staticmethod
-    def _chosen(items: dict[str, Item], names: Any, where: str) -> tuple[Item, ...]:
-        names = list(names or [])
-        missing = [name for name in names if name not in items]
-        if missing or not names:
-            raise ConfigError(f"scooping: {where} must name known objects, unknown: {missing}")
-        return tuple(items[name] for name in names)
 
     def _layout(self, scenes: dict[str, Any], body: str, mirror: bool) -> None:
         if body not in scenes:
@@ -191,7 +179,7 @@ class Scooping(Task):
         rest = plan.object_poses[shovel.name]
         raised, clump_raised = position[2] - rest[2], litter_at[2] - plan.object_poses[clump.name][2]
         gap = float(np.linalg.norm(position - grasp_point(env, self.hand)))
-        tilt = tilt_of(body_rotation(env, shovel.name))
+        tilt = float(geometry.tilt(body_rotation(env, shovel.name)))
         blade_at = self.blade_pose(env, shovel)[:2, 3]
         over_bin = bool(np.all(np.abs(blade_at - self.bin.center) <= np.asarray(self.bin.half) + OVER_BIN_MARGIN_M))
         in_bin = self.bin.contains(litter_at)

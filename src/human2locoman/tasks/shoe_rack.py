@@ -33,6 +33,7 @@ from human2locoman.tasks.base import (
     Item,
     Task,
     body_position,
+    chosen,
     grasp_point,
     park_pose,
 )
@@ -164,12 +165,8 @@ class ShoeRack(Task):
         sets = config.get("sets", {})
         if object_set not in sets:
             raise ConfigError(f"shoe_rack: unknown object set {object_set!r} (known: {sorted(sets)})")
-        missing = [name for name in sets[object_set] if name not in pairs]
-        if missing:
-            raise ConfigError(f"shoe_rack: sets.{object_set} names unknown shoe pairs {missing}")
-        self.pairs = tuple(_shoe_pair(pairs[name], f"shoes[{name}]") for name in sets[object_set])
-        if not self.pairs:
-            raise ConfigError(f"shoe_rack: sets.{object_set} is empty")
+        named = chosen(pairs, sets[object_set], f"shoe_rack: sets.{object_set}")
+        self.pairs = tuple(_shoe_pair(raw, f"shoes[{raw.get('name')}]") for raw in named)
         self.alignment = Alignment(
             float(config.get("align_distance", 0.015)),
             float(config.get("align_yaw", 0.14)),

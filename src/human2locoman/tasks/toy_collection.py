@@ -22,6 +22,7 @@ from human2locoman.tasks.base import (
     Item,
     Task,
     body_position,
+    chosen,
     config_floats,
     fixture_from_dict,
     grasp_point,
@@ -103,13 +104,8 @@ class ToyCollection(Task):
         sets = config.get("sets", {})
         if object_set not in sets:
             raise ConfigError(f"toy_collection: unknown object set {object_set!r} (known: {sorted(sets)})")
-        missing = [name for name in sets[object_set] if name not in toys]
-        if missing:
-            raise ConfigError(f"toy_collection: sets.{object_set} names unknown toys {missing}")
-        self.toys = tuple(toys[name] for name in sets[object_set])
         self.hands = HANDS if mode == "bimanual" else (mode.removeprefix("unimanual-"),)
-        if len(self.toys) < len(self.hands):
-            raise ConfigError(f"toy_collection: sets.{object_set} needs at least {len(self.hands)} toys")
+        self.toys = chosen(toys, sets[object_set], f"toy_collection: sets.{object_set}", len(self.hands))
         self.grasp_lift, self.grasp_distance = config_floats(
             (config.get("grasp_lift", 0.03), config.get("grasp_distance", 0.06)), 2, "grasp_lift, grasp_distance"
         )
