@@ -13,12 +13,14 @@ timing from its seed.
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any
 
 import numpy as np
 
 from human2locoman import geometry
 from human2locoman.errors import ConfigError
+from human2locoman.sim.scene import GeomPart
 from human2locoman.tasks.base import EpisodePlan, Item
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import HumanRig, PathOperator
@@ -98,6 +100,20 @@ def handle_grasp(shovel: Item) -> np.ndarray:
     return np.array(handle.pos) + np.array([GRIP_ALONG * handle.size[0], 0.0, 0.0])
 
 
+def to_frame(transform: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """``point (3,)`` mapped by the ``(4, 4)`` ``transform`` (e.g. world -> unified frame)."""
+    return geometry.transform_points(transform, np.asarray(point, dtype=np.float64)[None])[0]
+
+
+def blade_edge_grasp(blade_part: GeomPart, grip_local: np.ndarray, edge: np.ndarray, pitch: float) -> np.ndarray:
+    """``(3,)`` world grasp point (``grip_local`` in the shovel's frame) that puts the middle of the blade's bottom
+    front edge at ``edge`` with the tool pointing along +x, pitched by ``pitch`` (tip down)."""
+    bx, _, bz = blade_part.size
+    rotation = geometry.rot_y(pitch)
+    origin = edge - rotation @ (np.asarray(blade_part.pos) + np.array([bx, 0.0, -bz]))
+    return np.asarray(origin + rotation @ grip_local)
+
+
 def scooping_operator(task: Scooping, plan: EpisodePlan, env: Any) -> PathOperator:
     """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses); LocoMan's is
     :func:`.scooping_robot.scooping_robot_operator`."""
@@ -109,10 +125,7 @@ def scooping_operator(task: Scooping, plan: EpisodePlan, env: Any) -> PathOperat
     shovel, hand = plan.targets["shovel"], task.hand
     yaw = float(plan.object_poses[shovel.name][5])
     to_unified = geometry.pose_inverse(env.agent.unified_frame)
-
-    def unified(point: np.ndarray) -> np.ndarray:
-        return geometry.transform_points(to_unified, np.asarray(point, dtype=np.float64)[None])[0]
-
+    unified = partial(to_frame, to_unified)
     handle_grasp(shovel)  # the shovel has a handle
     handle_width = 2.0 * shovel.parts[-1].size[1]
     pinch_yaw = yaw + (np.pi / 2.0 if hand == "right" else -np.pi / 2.0)  # pinch across the handle, turning inward
@@ -132,17 +145,12 @@ def _plan_path(
     shovel, clump = plan.targets["shovel"], plan.targets["litter"]
     blade_part, grip_local = blade(shovel), handle_grasp(shovel)
     yaw = float(plan.object_poses[shovel.name][5])
-    bx, _, bz = blade_part.size
+    bx = blade_part.size[0]
 
     def seconds(base: float) -> float:
         return base * float(rng.uniform(0.9, 1.1)) / style.speed
 
-    def grasp_for(edge: np.ndarray, pitch: float) -> np.ndarray:
-        """World grasp point that puts the middle of the blade's bottom front edge at ``edge`` with the tool
-        pointing along +x, pitched by ``pitch`` (tip down)."""
-        rotation = geometry.rot_y(pitch)
-        origin = edge - rotation @ (np.asarray(blade_part.pos) + np.array([bx, 0.0, -bz]))
-        return np.asarray(origin + rotation @ grip_local)
+    grasp_for = partial(blade_edge_grasp, blade_part, grip_local)
 
     up = np.array([0.0, 0.0, 1.0])
     rest = plan.object_poses[shovel.name]

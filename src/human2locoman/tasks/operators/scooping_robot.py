@@ -11,6 +11,7 @@ pose of the tool is a turn of the gripper about its grasp point (:class:`Gripper
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -19,7 +20,7 @@ from human2locoman import geometry
 from human2locoman.tasks.base import EpisodePlan
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import PathOperator
-from human2locoman.tasks.operators.scooping import ToolPath, handle_grasp
+from human2locoman.tasks.operators.scooping import ToolPath, blade_edge_grasp, handle_grasp, to_frame
 from human2locoman.tasks.operators.shoe_rack import LEAN_M, LeaningRig
 from human2locoman.tasks.scooping import Scooping, blade
 from human2locoman.teleop.xr import HANDS
@@ -95,10 +96,7 @@ def scooping_robot_operator(task: Scooping, plan: EpisodePlan, env: Any) -> Path
     path = ToolPath(rig.rest(hand), turns)
     path.turns.positions[0] = np.array([0.0, 0.0, -rig.level_pitch])
     to_unified = geometry.pose_inverse(env.agent.unified_frame)
-
-    def unified(point: np.ndarray) -> np.ndarray:
-        return geometry.transform_points(to_unified, np.asarray(point, dtype=np.float64)[None])[0]
-
+    unified = partial(to_frame, to_unified)
     _plan_path(path, rig, task, plan, rng, style, unified)
     return PathOperator(rig, {hand: path.hand}, {hand: style})
 
@@ -119,15 +117,12 @@ def _plan_path(
     lateral = side * (handle.size[1] + rig.pad_clearance_m - rig.pad_offset_m)  # the handle against the fixed pad
     grip_local = np.array(handle.pos) + np.array([GRIP_AHEAD_M, lateral, GRIP_ABOVE_M])
     yaw = float(plan.object_poses[shovel.name][5])
-    bx, _, bz = blade_part.size
+    bx = blade_part.size[0]
 
     def seconds(base: float) -> float:
         return base * float(rng.uniform(0.9, 1.1)) / style.speed
 
-    def grasp_for(edge: np.ndarray, pitch: float) -> np.ndarray:
-        rotation = geometry.rot_y(pitch)
-        origin = edge - rotation @ (np.asarray(blade_part.pos) + np.array([bx, 0.0, -bz]))
-        return np.asarray(origin + rotation @ grip_local)
+    grasp_for = partial(blade_edge_grasp, blade_part, grip_local)
 
     up = np.array([0.0, 0.0, 1.0])
     rest = plan.object_poses[shovel.name]
