@@ -12,7 +12,7 @@ from typing import Any
 
 from human2locoman.errors import DataError
 from human2locoman.experiment.plan import Method
-from human2locoman.experiment.run import EVAL_DIR, PLAN_FILE, RESULT_FILE
+from human2locoman.experiment.run import EVAL_DIR, PLAN_FILE, RESULT_FILE, read_stage_log
 
 REPORT_FILE = "report.md"
 CURVES_FILE = "validation_loss.png"
@@ -132,8 +132,6 @@ def plot_validation(rows: list[dict[str, Any]], curves: Path, best: Path) -> Non
 
 def stage_seconds(out: Path) -> dict[str, float]:
     """``{stage: seconds}`` of the last run of each stage that ran (``stages.jsonl``), in order."""
-    from human2locoman.experiment.run import read_stage_log
-
     return {e["stage"]: float(e["seconds"]) for e in read_stage_log(out) if e["status"] == "ran"}
 
 
