@@ -29,6 +29,33 @@ BIMANUAL_PITCH = -0.9
 SITTING_HIND_LEG = (0.0, -0.58, -2.7)
 SITTING_FRONT_LEG = (0.0, 0.2, -1.0)
 TORSO_RPY_RANGE = (0.40, 0.25, 0.40)
+
+
+@dataclass(frozen=True)
+class WorkspaceFrame:
+    """One frame the tasks' bimanual scenes are built around: a site (``kind`` "site") or camera ("camera")
+    ``name``, its world ``position (3,)`` and ``rpy (3,)`` after ``reset("bimanual")`` (robot alone, trunk
+    over the origin facing +x), and how far a bimanual posture may move it (metres, radians)."""
+
+    kind: str
+    name: str
+    position: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+    position_tolerance: float
+    angle_tolerance: float
+
+
+_GRIPPER_TOLERANCE = (0.02, float(np.radians(5.0)))
+_CAMERA_TOLERANCE = (0.05, float(np.radians(5.0)))
+BIMANUAL_WORKSPACE = (
+    WorkspaceFrame("site", "right_eef", (0.5971, -0.1728, 0.3014), (-2.0919, -0.0007, 1.5712), *_GRIPPER_TOLERANCE),
+    WorkspaceFrame("site", "left_eef", (0.5971, 0.1728, 0.3014), (2.0919, -0.0007, -1.5712), *_GRIPPER_TOLERANCE),
+    WorkspaceFrame("camera", "main_left", (0.1106, 0.03, 0.3694), (1.7706, 0.0, -1.5708), *_CAMERA_TOLERANCE),
+    WorkspaceFrame("camera", "main_right", (0.1106, -0.03, 0.3694), (1.7706, 0.0, -1.5708), *_CAMERA_TOLERANCE),
+)
+"""The bimanual workspace that the toy-collection, shoe-rack and pouring robot operators and scenes assume:
+the grippers' rest poses (2 cm, 5 deg) and the head eyes (5 cm, 5 deg: both grippers and the table in view).
+Any bimanual posture must keep it (``tests/control/test_bimanual_workspace.py``)."""
 UNIMANUAL_RIGHT_TORSO_ENVELOPE = ((-0.40, 0.40), (-0.25, 0.196), (-0.350, 0.40))
 """Torso (roll, pitch, yaw) commands (rad, one axis at a time, unified frame) that the safety filter accepts in
 unimanual-right with the gripper held at its nominal pose: roll and nose-up pitch reach the reference ranges;
