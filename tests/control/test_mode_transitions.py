@@ -9,22 +9,46 @@ import numpy as np
 import pytest
 
 from human2locoman import geometry
-from human2locoman.control.modes import MODES, mode_spec, transition_keyframes
+from human2locoman.control.modes import MODES, STANCE_HEIGHT, mode_spec, transition_keyframes
 from human2locoman.errors import ConfigError
 from human2locoman.sim.robot import SCENE_XML, LocoManRobot
 
+MAX_TRUNK_SPEED = 0.7
+MAX_TRUNK_ANGULAR_SPEED = 2.5
+"""Smoothness bounds of every transition's trunk motion (m/s, rad/s)."""
+
 
 def _run_transition(robot: LocoManRobot, mode: str) -> tuple[float, float]:
-    """Run until the transition ends; returns the lowest trunk height and the largest roll seen."""
+    """Run until the transition ends; returns the lowest trunk height and the largest roll seen, and checks
+    that the trunk never moves faster than the smoothness bounds."""
     robot.transition(mode)
     assert robot.in_transition
     lowest, worst_roll = np.inf, 0.0
+    base = robot.layout.base_dof
     while robot.in_transition:
         robot.step()
         trunk = robot.data.xpos[robot.layout.trunk_body]
         roll = geometry.matrix_to_rpy(robot.data.xmat[robot.layout.trunk_body].reshape(3, 3))[0]
         lowest, worst_roll = min(lowest, float(trunk[2])), max(worst_roll, abs(float(roll)))
+        velocity = robot.data.qvel[base : base + 6]
+        assert np.linalg.norm(velocity[:3]) < MAX_TRUNK_SPEED
+        assert np.linalg.norm(velocity[3:]) < MAX_TRUNK_ANGULAR_SPEED
     return lowest, worst_roll
+
+
+def _assert_standing(robot: LocoManRobot) -> None:
+    """Settled in stance: four feet on the ground, trunk level at stance height, tracking its target."""
+    for _ in range(400):
+        robot.step()
+    data, lay = robot.data, robot.layout
+    assert robot.mode == "stance"
+    assert np.all(data.site_xpos[lay.foot_sites][:, 2] < 0.025)
+    assert data.xpos[lay.trunk_body][2] == pytest.approx(STANCE_HEIGHT, abs=0.01)
+    roll, pitch, _ = geometry.matrix_to_rpy(data.xmat[lay.trunk_body].reshape(3, 3))
+    assert abs(roll) < math.radians(1.0) and abs(pitch) < math.radians(1.0)
+    state = robot.state()
+    assert state.body_error[0] < 0.005
+    assert state.body_error[1] < math.radians(1.0)
 
 
 @pytest.mark.parametrize("arm", ["right", "left"])
@@ -79,14 +103,32 @@ def test_stance_to_bimanual_sits_down_without_falling() -> None:
     assert np.all(seats[:, 2] < 0.01)
 
 
-def test_every_mode_pair_has_a_plan_or_a_clear_refusal() -> None:
+def _sitting_robot(sat_down: bool) -> LocoManRobot:
+    model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
+    robot = LocoManRobot(model, mujoco.MjData(model))
+    if not sat_down:
+        robot.reset("bimanual")
+        return robot
+    robot.reset("stance")
+    _run_transition(robot, "bimanual")
+    for _ in range(200):
+        robot.step()
+    return robot
+
+
+@pytest.mark.parametrize("sat_down", [False, True], ids=["reset-to-bimanual", "after-sitting-down"])
+def test_bimanual_stands_up_to_stance(sat_down: bool) -> None:
+    robot = _sitting_robot(sat_down)
+    _, roll = _run_transition(robot, "stance")
+    assert roll < math.radians(3.0)
+    _assert_standing(robot)
+
+
+def test_every_mode_pair_has_a_plan() -> None:
     for start in MODES:
         for goal in MODES:
-            if start == "bimanual" and goal != "bimanual":
-                with pytest.raises(ConfigError, match="bimanual"):
-                    transition_keyframes(start, goal, 1.0)
-            else:
-                frames = transition_keyframes(start, goal, 1.0)
-                assert (len(frames) == 0) == (start == goal)
+            frames = transition_keyframes(start, goal, 1.0)
+            assert (len(frames) == 0) == (start == goal)
+            assert all(frame.duration > 0.0 for frame in frames)
     with pytest.raises(ConfigError, match="mode must be one of"):
         transition_keyframes("stance", "flying", 1.0)

@@ -6,6 +6,12 @@ centroid of the three stance feet), then settled physically. Bimanual mode is a 
 (no dynamic two-foot balance): the trunk pitched up by 0.9 rad, its rear corners and the hind thighs lying
 forward on the ground carry the load (centre of mass between them), both front legs manipulate.
 
+It sits rather than rears up on the hind feet because the tasks' bimanual scenes fix its workspace
+(``BIMANUAL_WORKSPACE``): head eyes within 5 cm / 5 deg of this posture's keep the trunk pitched up by
+0.9 +- 0.09 rad with the hind hips 3-9 cm above the ground, and from there no hind-leg configuration puts a
+foot on the ground closer than 12 cm behind the centre of mass (the legs' 0.213 m links, the thigh's 4.501 rad
+limit). Standing up from sitting is a sequence of statically stable stages (``_stand_up_stages``).
+
 Joint tuples are (hip, thigh, calf) per leg and (joint 1, 2, 3) per manipulator, right side; left-side
 values are mirrored (hip and manipulator joints 2, 3 change sign).
 """
@@ -162,7 +168,7 @@ class Keyframe:
     joint_space: bool = False
 
 
-def _unimanual_keyframes(mode: str, seconds: float) -> list[Keyframe]:
+def _unimanual_keyframes(mode: str, seconds: float) -> list[Keyframe | Stage]:
     """stance -> unimanual: shift the torso over three feet, lift the foot, unfold, then track the gripper."""
     spec = mode_spec(mode)
     foot = "FR_foot" if spec.arms[0] else "FL_foot"
@@ -175,19 +181,88 @@ def _unimanual_keyframes(mode: str, seconds: float) -> list[Keyframe]:
     ]
 
 
-def transition_keyframes(start: str, goal: str, seconds: float) -> list[Keyframe]:
+@dataclass(frozen=True)
+class Stage:
+    """One segment of the stand-up from bimanual, with targets in the frame of the nominal sitting posture
+    (trunk above the origin facing +x), moved onto where the robot sits when the transition starts.
+
+    In ``duration`` seconds the ``points`` ((site name, world position) pairs) move to their positions and the
+    trunk to ``torso`` (x, y, height, nose-up pitch; None: it stays), while the ground ``contacts`` (site
+    names) are held where they are and the trunk ``supports`` carry load; the manipulators fold.
+    """
+
+    duration: float
+    contacts: tuple[str, ...]
+    points: tuple[tuple[str, tuple[float, float, float]], ...] = ()
+    supports: tuple[str, ...] = ()
+    torso: tuple[float, float, float, float] | None = None
+
+
+FRONT_FEET_DOWN = (0.33, 0.2)
+"""(x, |y|) where the front feet are put down ahead of the sitting robot (its centre of mass is at x 0.03)."""
+SPLAYED_KNEE = (0.0, 0.23)
+"""(x, |y|) where the hind knees are put down, splayed out beside and behind the centre of mass."""
+CROUCH = (0.22, 0.12)
+"""(x, height) of the trunk in the level crouch on the splayed knees and the front feet."""
+LEAN = (0.02, 0.05)
+"""(forward, sideways) shift of the trunk from the crouch, away from the hind leg about to lift, that puts the
+centre of mass well inside the three remaining supports."""
+TUCKED_HIND_FOOT = (0.0, 0.127)
+"""(x, |y|) where each hind foot is put down under its hip, knee pointing back as in stance."""
+
+
+def _stand_up_stages(seconds: float) -> list[Stage]:
+    """bimanual -> crouch on four feet, each step statically stable (centre of mass over the support).
+
+    Sitting, the centre of mass lies between the trunk's rear corners and the hind knees, and the hind hips
+    are 4 cm up: too low for the legs to swing under the body. So: put the front feet down ahead (the seat
+    and the front feet carry the robot), lift the hind knees and put them down splayed out beside the centre
+    of mass, push up into a level crouch on the knees and front feet, then for one hind leg at a time lean
+    away from it onto the other three supports, lift its knee, swing it back and out around the hip and put
+    its foot down under the hip. The last keyframe (stance) stands up on the four feet.
+    """
+    knees, seats, front = ("RR_knee", "RL_knee"), ("seat_right", "seat_left"), ("FR_foot", "FL_foot")
+    (fx, fy), (kx, ky), (hx, hy) = FRONT_FEET_DOWN, SPLAYED_KNEE, TUCKED_HIND_FOOT
+    (cx, cz), (ax, ay) = CROUCH, LEAN
+    hip_x = cx - 0.1881
+
+    def pair(
+        names: tuple[str, str], x: float, y: float, z: float
+    ) -> tuple[tuple[str, tuple[float, float, float]], ...]:
+        return ((names[0], (x, -y, z)), (names[1], (x, y, z)))
+
+    stages = [
+        Stage(seconds, knees, pair(front, fx, fy, 0.06), seats),
+        Stage(seconds / 2, knees, pair(front, fx, fy, 0.02), seats),
+        Stage(0.6 * seconds, front, pair(knees, 0.095, 0.127, 0.052), seats),
+        Stage(seconds, front, pair(knees, kx, ky, 0.05), seats),
+        Stage(seconds / 2, front, pair(knees, kx, ky, 0.017), seats),
+        Stage(1.5 * seconds, knees + front, torso=(cx, 0.0, cz, 0.0)),
+    ]
+    for side, knee, foot, holds in ((-1.0, "RR_knee", "RR_foot", "RL_knee"), (1.0, "RL_knee", "RL_foot", "RR_foot")):
+        contacts = (holds, *front)
+        stages += [
+            Stage(0.8 * seconds, (knee, *contacts), torso=(cx + ax, -side * ay, cz, 0.0)),
+            Stage(seconds / 2, contacts, ((knee, (kx, side * ky, 0.06)),)),
+            Stage(0.6 * seconds, contacts, ((knee, (hip_x, side * 0.30, 0.10)),)),
+            Stage(0.6 * seconds, contacts, ((knee, (hip_x - 0.12, side * 0.25, 0.10)),)),
+            Stage(0.6 * seconds, contacts, ((foot, (hx, side * hy, 0.06)),)),
+            Stage(seconds / 2, contacts, ((foot, (hx, side * hy, 0.02)),)),
+        ]
+    return stages
+
+
+def transition_keyframes(start: str, goal: str, seconds: float) -> list[Keyframe | Stage]:
     """The scripted keyframes from mode ``start`` to mode ``goal`` (through stance when neither is stance)."""
     for name in (start, goal):
         mode_spec(name)
     if start == goal:
         return []
+    none = (False, False)
     if start != "stance" and goal != "stance":
         return transition_keyframes(start, "stance", seconds) + transition_keyframes("stance", goal, seconds)
     if start == "bimanual":
-        raise ConfigError(
-            "bimanual -> stance is not scripted: sitting, the centre of mass lies between the trunk's rear corners "
-            "and the hind knees, and no slow motion of the legs lifts it onto four feet; use reset()"
-        )
+        return [*_stand_up_stages(seconds), Keyframe(1.5 * seconds, "stance", "stance", (), "stance", "stance", none)]
     if goal == "bimanual":
         both = (True, True)
         return [
@@ -198,7 +273,6 @@ def transition_keyframes(start: str, goal: str, seconds: float) -> list[Keyframe
         return _unimanual_keyframes(goal, seconds)
     spec = mode_spec(start)
     foot = "FR_foot" if spec.arms[0] else "FL_foot"
-    none = (False, False)
     return [
         Keyframe(seconds, start, start, (foot,), start, "stance", none),
         Keyframe(seconds, start, start, (foot,), "stance", "stance", none),

@@ -12,7 +12,7 @@ import numpy as np
 from human2locoman import geometry
 from human2locoman.control.config import ControllerConfig, RobotConfig
 from human2locoman.control.kinematics import RobotLayout, robot_com
-from human2locoman.control.modes import TORSO_RPY_RANGE, Keyframe, ModeSpec, mode_spec, transition_keyframes
+from human2locoman.control.modes import TORSO_RPY_RANGE, Keyframe, ModeSpec, Stage, mode_spec, transition_keyframes
 from human2locoman.control.safety import SafetyFilter, SafetyReport
 from human2locoman.control.smoothing import step_command
 from human2locoman.control.wbc import JointCommand, WbcTargets, WholeBodyController
@@ -140,10 +140,10 @@ _POSTURES: dict[tuple[str, ControllerConfig], _Posture] = {}
 
 @dataclass
 class _Segment:
-    """One running keyframe of a transition: interpolation ``start`` -> ``goal`` targets (or, for a
-    joint-space keyframe, ``joints (18,)`` -> the keyframe's posture) over ``duration`` seconds."""
+    """One running keyframe (or stand-up stage) of a transition: interpolation ``start`` -> ``goal`` targets
+    (or, for a joint-space keyframe, ``joints (18,)`` -> the keyframe's posture) over ``duration`` seconds."""
 
-    keyframe: Keyframe
+    keyframe: Keyframe | Stage
     mode: str
     start: WbcTargets
     goal: WbcTargets
@@ -168,7 +168,8 @@ class LocoManRobot:
     Modes: ``stance`` (four feet), ``unimanual-right``/``-left`` (three feet, torso moves in 6D, one gripper),
     ``bimanual`` (a supported sitting posture: trunk pitched up by 0.9 rad on its rear corners and the hind
     thighs, both grippers; the body command is ignored). Parts of the command a mode does not use are
-    ignored. ``transition(mode)`` runs a scripted, physically simulated transition in the next ``step()``s.
+    ignored. ``transition(mode)`` runs a scripted, physically simulated transition in the next ``step()``s
+    (between any two modes; from bimanual the robot stands up through a crouch on its splayed knees).
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, config: RobotConfig | None = None) -> None:
@@ -187,8 +188,9 @@ class LocoManRobot:
         self._goal = np.zeros(20)
         self._command = np.zeros(20)
         self._targets: WbcTargets | None = None
-        self._keyframes: list[tuple[Keyframe, str]] = []
+        self._keyframes: list[tuple[Keyframe | Stage, str]] = []
         self._segment: _Segment | None = None
+        self._start_frame = np.eye(4)
         self._home: WbcTargets | None = None
 
     # ----------------------------------------------------------------------------------------- reset
@@ -331,6 +333,34 @@ class LocoManRobot:
     def transition(self, mode: str) -> None:
         """Start the scripted transition from the current mode to ``mode`` (runs inside ``step()``)."""
         self._keyframes = [(k, mode) for k in transition_keyframes(self.mode, mode, self.config.transition_seconds)]
+        self._start_frame = self._anchor(self.mode)
+
+    def _stage_targets(self, stage: Stage) -> WbcTargets:
+        """World targets of a stand-up ``stage``: its sitting-frame targets moved to where the transition began."""
+        assert self._targets is not None
+        lay, data, frame, prefix = self.layout, self.data, self._start_frame, self.config.prefix
+        contact_sites = _site_targets(self.model, prefix, stage.contacts)
+        point_sites = _site_targets(self.model, prefix, tuple(name for name, _ in stage.points))
+        torso_pos, torso_rot = self._targets.torso_pos.copy(), self._targets.torso_rot.copy()
+        if stage.torso is not None:
+            x, y, height, pitch = stage.torso
+            torso_pos = geometry.transform_points(frame, np.array([[x, y, height]]))[0]
+            torso_rot = frame[:3, :3] @ geometry.rpy_to_matrix([0.0, -pitch, 0.0])
+        folded = self._posture("stance").joints
+        return WbcTargets(
+            torso_pos=torso_pos,
+            torso_rot=torso_rot,
+            contact_sites=contact_sites,
+            contact_pos=data.site_xpos[contact_sites].copy().reshape(-1, 3),
+            support_sites=_site_targets(self.model, prefix, stage.supports),
+            point_sites=point_sites,
+            point_pos=geometry.transform_points(frame, np.array([p for _, p in stage.points]).reshape(-1, 3)),
+            eef_pos=data.site_xpos[lay.eef_sites].copy(),
+            eef_rot=data.site_xmat[lay.eef_sites].reshape(2, 3, 3).copy(),
+            arm_active=np.zeros(2, dtype=bool),
+            arm_posture=np.stack([folded[lay.arm_joints(0)], folded[lay.arm_joints(1)]]),
+            grippers=self._targets.grippers.copy(),
+        )
 
     def _keyframe_targets(self, keyframe: Keyframe) -> WbcTargets:
         """World targets of ``keyframe``, re-anchored to where the robot's ground contacts really are."""
@@ -392,14 +422,14 @@ class LocoManRobot:
     def _advance_transition(self) -> None:
         if self._segment is None:
             keyframe, mode = self._keyframes.pop(0)
-            goal = self._keyframe_targets(keyframe)
+            goal = self._stage_targets(keyframe) if isinstance(keyframe, Stage) else self._keyframe_targets(keyframe)
             joints = self.data.qpos[self.layout.joint_qpos].copy()
             self._segment = _Segment(keyframe, mode, self._start_targets(goal), goal, joints, keyframe.duration)
         segment = self._segment
         segment.elapsed += self._control_dt
         s = 1.0 if segment.duration <= 0.0 else min(1.0, segment.elapsed / segment.duration)
         s = s * s * (3.0 - 2.0 * s)
-        if segment.keyframe.joint_space:
+        if isinstance(segment.keyframe, Keyframe) and segment.keyframe.joint_space:
             self._targets = segment.goal
             joints = (1.0 - s) * segment.joints + s * self._posture(segment.keyframe.arm_posture).joints
             zero = np.zeros(len(joints))
