@@ -10,7 +10,8 @@ It sits rather than rears up on the hind feet because the tasks' bimanual scenes
 (``BIMANUAL_WORKSPACE``): head eyes within 5 cm / 5 deg of this posture's keep the trunk pitched up by
 0.9 +- 0.09 rad with the hind hips 3-9 cm above the ground, and from there no hind-leg configuration puts a
 foot on the ground nearer than 13 cm behind the centre of mass (the legs' 0.213 m links, the thigh's 4.501 rad
-limit; ``test_rearing_on_the_hind_feet_cannot_keep_the_workspace``). Standing up from sitting is a sequence of statically stable stages (``_stand_up_stages``).
+limit; ``test_rearing_on_the_hind_feet_cannot_keep_the_workspace``). Standing up from sitting is a sequence of
+statically stable stages (``_stand_up_stages``).
 
 Joint tuples are (hip, thigh, calf) per leg and (joint 1, 2, 3) per manipulator, right side; left-side
 values are mirrored (hip and manipulator joints 2, 3 change sign).
