@@ -3,12 +3,16 @@
 Reference configuration (issue 3): batch 16, main 120x320, wrist 120x160, chunk 60, LocoMan unimanual,
 the paper's MXT sizes. Measured in one run, median of ``--repeats`` timing windows each:
 
-* training samples/s of one full step (forward, backward, fused AdamW) on an in-memory batch, in fp32
+* training samples/s of one full step (forward, backward, the trainer's fused AdamW) on an in-memory batch, in fp32
   and in bf16 autocast + channels_last;
 * the bound as issue 3 defines it: the two ResNet-18 encoders alone (MXT's default BatchNorm backbone),
   forward + backward, at the same size and precision (autocast's weight casts included, no optimizer);
 * the same bound plus the fused AdamW step over the encoders' own 22.4M parameters, which any training of
   them must also do ("bound + AdamW");
+* MXT's forward + backward alone (no optimizer step), the counterpart of the bound: the difference is the
+  non-encoder work (tokenizer attention, trunk, detokenizers, loss);
+* with ``--compile``, the bf16 training step with ``torch.compile`` applied to everything but the ResNet-18s
+  (see :func:`compile_outside_encoders`); its first step (the compile time) is reported;
 
 every round times one window of each variant in turn, so machine load hits them alike. Rates are given
 by wall-clock and by this process's CPU time (the latter is robust to other jobs on a shared machine
@@ -32,8 +36,10 @@ import torch
 
 from human2locoman.data.representation import learning_dim
 from human2locoman.embodiments import get_embodiment
-from human2locoman.policy.layers import resnet18_features
+from human2locoman.policy.base import Policy
+from human2locoman.policy.layers import ResNet18Features, resnet18_features
 from human2locoman.policy.registry import build_policy
+from human2locoman.training.optim import adamw
 from human2locoman.training.precision import cpu_has_bf16
 
 EMBODIMENT = "locoman_unimanual_right"
@@ -75,13 +81,29 @@ def interleaved_rates(
     return rates
 
 
-def mxt_step(bf16: bool, channels_last: bool) -> Callable[[], None]:
+def compile_outside_encoders(policy: Policy) -> None:
+    """``torch.compile`` the policy's computation except its ResNet-18s, which stay eager (inductor's CPU
+    convolutions were slower than oneDNN's), with dropout drawn by eager's RNG (inductor's CPU RNG was
+    slower than ``bernoulli_``)."""
+    torch._inductor.config.fallback_random = True
+    for module in policy.modules():
+        if isinstance(module, ResNet18Features):
+            module.forward = torch.compiler.disable(module.forward)  # type: ignore[method-assign,unused-ignore]
+    policy.compute = torch.compile(policy.compute)  # type: ignore[method-assign,unused-ignore]
+
+
+def mxt_step(
+    bf16: bool, channels_last: bool, optimizer_step: bool = True, compiled: bool = False
+) -> Callable[[], None]:
+    """One MXT training step on the reference batch; without ``optimizer_step`` forward + backward only."""
     torch.manual_seed(0)
     policy = build_policy(
         "mxt", {"channels_last": channels_last}, embodiments=[get_embodiment(EMBODIMENT)], image_sizes=SIZES,
         chunk_size=CHUNK,
     )  # fmt: skip
-    optimizer = torch.optim.AdamW(policy.parameters(), lr=5e-5, weight_decay=1e-4, fused=True)
+    if compiled:
+        compile_outside_encoders(policy)
+    optimizer = adamw(policy.parameters(), lr=5e-5, weight_decay=1e-4, device=torch.device("cpu"))
     batch = reference_batch()
 
     def step() -> None:
@@ -89,7 +111,8 @@ def mxt_step(bf16: bool, channels_last: bool) -> Callable[[], None]:
         with autocast(bf16):
             loss, _ = policy(batch)
         loss.backward()
-        optimizer.step()
+        if optimizer_step:
+            optimizer.step()
 
     return step
 
@@ -104,7 +127,7 @@ def encoder_step(bf16: bool, channels_last: bool, optimizer_step: bool = False) 
             encoders[view].to(memory_format=torch.channels_last)
             images[view] = images[view].contiguous(memory_format=torch.channels_last)
     parameters = [p for encoder in encoders.values() for p in encoder.parameters()]
-    optimizer = torch.optim.AdamW(parameters, lr=5e-5, weight_decay=1e-4, fused=True)
+    optimizer = adamw(parameters, lr=5e-5, weight_decay=1e-4, device=torch.device("cpu"))
 
     def step() -> None:
         optimizer.zero_grad(set_to_none=True)
@@ -123,16 +146,23 @@ def main() -> int:
     parser.add_argument("--steps", type=int, default=2, help="steps per timing window")
     parser.add_argument("--repeats", type=int, default=5, help="timing rounds (the median is reported)")
     parser.add_argument("--threads", type=int, default=torch.get_num_threads(), help="torch intra-op threads")
+    parser.add_argument("--compile", action="store_true", help="also time the bf16 step under torch.compile")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     load_before = os.getloadavg()[0]
     variants = (("fp32", False, False), ("bf16 + channels_last", True, True))
-    kinds = ("mxt", "bound", "bound + AdamW")
     steps: dict[str, Callable[[], None]] = {}
     for label, bf16, channels_last in variants:
         steps[f"mxt {label}"] = mxt_step(bf16, channels_last)
+        steps[f"mxt fwd+bwd {label}"] = mxt_step(bf16, channels_last, optimizer_step=False)
         steps[f"bound {label}"] = encoder_step(bf16, channels_last)
         steps[f"bound + AdamW {label}"] = encoder_step(bf16, channels_last, optimizer_step=True)
+    compile_seconds = None
+    if args.compile:
+        compiled = steps["mxt compiled bf16 + channels_last"] = mxt_step(True, True, compiled=True)
+        start = time.perf_counter()
+        compiled()
+        compile_seconds = time.perf_counter() - start
     rates = interleaved_rates(steps, args.steps, args.repeats)
 
     out = sys.stdout.write
@@ -144,19 +174,20 @@ def main() -> int:
     out(f"--threads {args.threads}`.\n\n")
     out(f"MXT (paper sizes), {EMBODIMENT}, batch {BATCH}, main 120x320, wrist 120x160, chunk {CHUNK}; ")
     out(f"{args.repeats} rounds, each timing {args.steps} steps of every variant in turn ")
-    out("(one in-memory batch, no data loading). samples/s: median of rounds by wall clock, and by CPU time.\n\n")
-    out("| precision | step | samples/s wall | samples/s CPU | MXT / this (wall; CPU) | runs (wall) |\n")
+    out("(one in-memory batch, no data loading). samples/s: median of rounds by wall clock, and by CPU time; ")
+    out("`this / bound`: median over rounds of this step's rate over the bound's (the goal: mxt >= 85%).")
+    if compile_seconds is not None:
+        out(f" The compiled step's first call (compilation) took {compile_seconds:.0f} s of wall clock.")
+    out("\n\n| precision | step | samples/s wall | samples/s CPU | this / bound (wall; CPU) | runs (wall) |\n")
     out("|---|---|---|---|---|---|\n")
-    for label, _, _ in variants:
-        train_wall, train_cpu = rates[f"mxt {label}"]
-        for kind in kinds:
-            wall, cpu = rates[f"{kind} {label}"]
-            ratio_wall = statistics.median(t / b for t, b in zip(train_wall, wall, strict=True))
-            ratio_cpu = statistics.median(t / b for t, b in zip(train_cpu, cpu, strict=True))
-            ratios = "" if kind == "mxt" else f"{ratio_wall:.0%}; {ratio_cpu:.0%}"
-            runs = ", ".join(f"{r:.1f}" for r in wall)
-            out(f"| {label} | {kind} | {statistics.median(wall):.1f} | {statistics.median(cpu):.1f} | {ratios} ")
-            out(f"| {runs} |\n")
+    for name, (wall, cpu) in rates.items():
+        label = next(label for label, _, _ in variants if name.endswith(label))
+        bound_wall, bound_cpu = rates[f"bound {label}"]
+        ratio_wall = statistics.median(t / b for t, b in zip(wall, bound_wall, strict=True))
+        ratio_cpu = statistics.median(t / b for t, b in zip(cpu, bound_cpu, strict=True))
+        runs = ", ".join(f"{r:.1f}" for r in wall)
+        out(f"| {label} | {name.removesuffix(' ' + label)} | {statistics.median(wall):.1f} | ")
+        out(f"{statistics.median(cpu):.1f} | {ratio_wall:.0%}; {ratio_cpu:.0%} | {runs} |\n")
     return 0
 
 

@@ -127,13 +127,19 @@ def flatten_optimizer_state(optimizer: torch.optim.Optimizer, model: nn.Module) 
 def load_optimizer_state(
     optimizer: torch.optim.Optimizer, model: nn.Module, flat: Mapping[str, torch.Tensor], where: str
 ) -> None:
-    """Inverse of :func:`flatten_optimizer_state`; the optimizer keeps its current hyperparameters."""
+    """Inverse of :func:`flatten_optimizer_state`; the optimizer keeps its current hyperparameters.
+
+    A moment shaped like its parameter comes back in the parameter's memory layout (channels_last
+    weights keep channels_last moments, which ``optim.ChannelsLastAdamW`` needs for its fast path).
+    """
     params = dict(model.named_parameters())
     per_param: dict[str, dict[str, torch.Tensor]] = {}
     for key, value in flat.items():
         name, _, entry = key.rpartition("/")
         if name not in params:
             raise DataError(where, f"optimizer state for unknown parameter '{name}'")
+        if value.shape == params[name].shape:
+            value = torch.empty_like(params[name], dtype=value.dtype).copy_(value)
         per_param.setdefault(name, {})[entry] = value
     index = {id(p): i for i, p in enumerate(p for g in optimizer.param_groups for p in g["params"])}
     state_dict = optimizer.state_dict()

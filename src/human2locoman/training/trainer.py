@@ -36,6 +36,7 @@ from human2locoman.training import checkpoint as ckpt
 from human2locoman.training import distributed as dist_utils
 from human2locoman.training.config import TrainConfig, from_dict
 from human2locoman.training.logging import RunLogger
+from human2locoman.training.optim import adamw
 from human2locoman.training.precision import Precision, resolve_device, resolve_precision
 
 log = logging.getLogger(__name__)
@@ -308,12 +309,8 @@ class Trainer:
             copied = ckpt.initialize_from(policy, c.init.checkpoint, c.init.mode)
             log.info("initialised %d tensors from %s (%s)", len(copied), c.init.checkpoint, c.init.mode)
         policy.to(device)
-        optimizer = torch.optim.AdamW(
-            [p for p in policy.parameters() if p.requires_grad],
-            lr=c.optimizer.lr,
-            weight_decay=c.optimizer.weight_decay,
-            fused=device.type in ("cpu", "cuda"),  # one kernel per step: several times faster than foreach
-        )
+        trainable = [p for p in policy.parameters() if p.requires_grad]
+        optimizer = adamw(trainable, c.optimizer.lr, c.optimizer.weight_decay, device)
         start_step, best, rng_states = 0, None, None
         if self.resume:
             start_step, best, rng_states = self._restore(policy, optimizer)
