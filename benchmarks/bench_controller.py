@@ -1,8 +1,9 @@
 """Controller benchmark: WBC solve time per tick and physics steps/s with the controller in the loop.
 
 Runs LocoMan in unimanual-right with a command changed at 30 Hz (torso pitch/yaw sine, gripper), for the
-controller at 400, 200 and 100 Hz (decimation 1, 2, 4; the servos' PD always at 400 Hz), and compares with
-bare ``mj_step`` on the same model. Prints a markdown section for benchmarks/RESULTS.md.
+controller at 400, 200 and 100 Hz (decimation 1, 2, 4; the servos' PD always at 400 Hz), compares with
+bare ``mj_step`` on the same model, and times the scripted stance -> bimanual -> stance round trip. Prints a
+markdown section for benchmarks/RESULTS.md.
 """
 
 from __future__ import annotations
@@ -77,6 +78,23 @@ def run_bare() -> float:
     return steps / (time.perf_counter() - start)
 
 
+def run_transitions() -> list[tuple[str, float, float]]:
+    """(name, simulated seconds, wall seconds) of the scripted stance -> bimanual -> stance round trip."""
+    model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
+    data = mujoco.MjData(model)
+    robot = LocoManRobot(model, data)
+    robot.reset("stance")
+    out = []
+    for start, goal in (("stance", "bimanual"), ("bimanual", "stance")):
+        robot.transition(goal)
+        steps, begin = 0, time.perf_counter()
+        while robot.in_transition:
+            robot.step()
+            steps += 1
+        out.append((f"{start} -> {goal}", steps * model.opt.timestep, time.perf_counter() - begin))
+    return out
+
+
 def main() -> None:
     lines = [
         "## Controller",
@@ -99,12 +117,17 @@ def main() -> None:
             f"| {med['check_median_ms']:.2f} | {med['steps_per_s']:.0f} | {med['steps_per_s'] / 13.33:.0f} |"
         )
     bare = statistics.median(run_bare() for _ in range(RUNS))
+    trips = [run_transitions() for _ in range(RUNS)]
     lines += [
         "",
-        f"Bare `mj_step` on the same model (no controller): {bare:.0f} steps/s. "
-        f"Load average (1 min) at the end: {os.getloadavg()[0]:.1f}.",
+        f"Bare `mj_step` on the same model (no controller): {bare:.0f} steps/s.",
         "",
+        "| scripted transition (100 Hz controller) | simulated s | wall s (median) |",
+        "|---|---|---|",
     ]
+    for k, (name, simulated, _) in enumerate(trips[0]):
+        lines.append(f"| {name} | {simulated:.1f} | {statistics.median(t[k][2] for t in trips):.2f} |")
+    lines += ["", f"Load average (1 min) at the end: {os.getloadavg()[0]:.1f}.", ""]
     sys.stdout.write("\n".join(lines) + "\n")
 
 
