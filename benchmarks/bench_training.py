@@ -171,13 +171,13 @@ def main() -> int:
     out(f"torch {torch.__version__}, {args.threads} thread(s), native CPU bf16: {cpu_has_bf16()}, ")
     out(f"load average {load_before:.1f} before / {os.getloadavg()[0]:.1f} after (other jobs share the cores).\n")
     out(f"Command: `.venv/bin/python benchmarks/bench_training.py --steps {args.steps} --repeats {args.repeats} ")
-    out(f"--threads {args.threads}`.\n\n")
+    out(f"--threads {args.threads}{' --compile' if args.compile else ''}`.\n\n")
     out(f"MXT (paper sizes), {EMBODIMENT}, batch {BATCH}, main 120x320, wrist 120x160, chunk {CHUNK}; ")
     out(f"{args.repeats} rounds, each timing {args.steps} steps of every variant in turn ")
     out("(one in-memory batch, no data loading). samples/s: median of rounds by wall clock, and by CPU time; ")
     out("`this / bound`: median over rounds of this step's rate over the bound's (the goal: mxt >= 85%).")
     if compile_seconds is not None:
-        out(f" The compiled step's first call (compilation) took {compile_seconds:.0f} s of wall clock.")
+        out(f" The compiled step's first call (compilation; inductor caches it on disk) took {compile_seconds:.0f} s.")
     out("\n\n| precision | step | samples/s wall | samples/s CPU | this / bound (wall; CPU) | runs (wall) |\n")
     out("|---|---|---|---|---|---|\n")
     for name, (wall, cpu) in rates.items():
