@@ -45,12 +45,12 @@ def test_every_seed_places_two_cups_apart_with_the_ball_in_the_source(body: str)
         assert {source.name, receiver.name} == {right.name, left.name} and right.name != left.name
         for cup, area in ((right, task.areas[0]), (left, task.areas[1])):
             pose = plan.object_poses[cup.name]
-            assert area.contains(pose[:2], margin=cup.radius - 1e-9) and pose[2] == pytest.approx(
-                area.z + cup.half_height
-            )
+            margin = 0.0 if area.centres else cup.radius - 1e-9
+            assert area.contains(pose[:2], margin=margin) and pose[2] == pytest.approx(area.z + cup.half_height)
         gap = np.linalg.norm(plan.object_poses[right.name][:2] - plan.object_poses[left.name][:2])
         assert gap >= right.radius + left.radius
         assert np.allclose(plan.object_poses[plan.targets["ball"].name][:3], inside(task, plan, source))
+        assert all(task.cavities[cup.name].fits(plan.targets["ball"].radius) for cup in (source, receiver))
         again = task.sample_episode(seed)
         assert all(np.array_equal(again.object_poses[k], v) for k, v in plan.object_poses.items())
 
@@ -71,6 +71,8 @@ def test_object_sets_and_config_errors() -> None:
         ({"size": [0.03, 0.04], "wall": 0.02}, r"cups\[0\]: hollow cylinder"),
         ({"size": [0.03, 0.04], "wall": "thin"}, r"cups\[0\]: wall and bottom"),
         ({"size": [0.03, 0.04], "parts": []}, r"cups\[0\]: a cup is a mapping"),
+        ({"size": [0.03, 0.04], "handle": [0.02, 0.01]}, r"cups\[0\].handle: expected 3 half sizes"),
+        ({"size": [0.03, 0.04], "handle": [0.02, 0.01, 0.05]}, r"cups\[0\]: a handle 0.1 m high"),
     ):
         with pytest.raises(ConfigError, match=match):
             Pouring({**config, "cups": [{"name": "red_cup", **cup}]}, "human", "bimanual", "robot")
@@ -91,7 +93,10 @@ def test_detector_scores_a_teleported_pour_and_not_a_spill(body: str) -> None:
         monitor.update(*task.conditions(env, plan))
     assert monitor.result().score == 0 and task.ball_in(env, source, ball) and not task.ball_in(env, receiver, ball)
     resting = env.data.xpos[env.model.body(object_body_name(ball.name)).id]
-    assert resting == pytest.approx(inside(task, plan, source), abs=0.003), "the ball rests on the source's bottom"
+    offset = resting - inside(task, plan, source)
+    cavity = task.cavities[source.name]
+    assert abs(offset[2]) <= 0.003, "the ball rests on the source's bottom ..."
+    assert np.hypot(*offset[:2]) <= cavity.radius - cavity.wall - ball.radius + 0.001, "... inside its wall"
 
     def held() -> None:
         for hand in ("right", "left"):
@@ -109,11 +114,14 @@ def test_detector_scores_a_teleported_pour_and_not_a_spill(body: str) -> None:
     for cup in (source, receiver):
         teleport(env, cup.name, plan.object_poses[cup.name][:3])
     teleport(env, ball.name, inside(task, plan, receiver))
-    for _ in range(20):
-        env.step(idle)
+    clear = idle.copy()
+    if body == "locoman":  # its resting grippers are right over the cups: they let go and rise clear of them
+        clear[[8, 14]] += 0.07
+    for _ in range(40):
+        env.step(clear)
         monitor.update(*task.conditions(env, plan))
     result = monitor.result()
-    assert result.success and result.score == 4 and result.flags.shape == (21, 3)
+    assert result.success and result.score == 4 and result.flags.shape == (41, 3), result.explanation
 
     tipped = task.monitor()
     held()
@@ -144,3 +152,38 @@ def test_the_cavity_is_the_inside_of_the_hollow_cup() -> None:
         assert not cavity.contains(np.array([0.5 * (inner + cup.radius), 0.0, 0.0])), "inside the wall is not in"
         assert not cavity.contains(np.array([0.0, 0.0, cup.half_height + 0.001])), "above the rim is not in"
         assert not cavity.contains(np.array([0.0, 0.0, cavity.floor_z - 0.001])), "in the bottom is not in"
+
+
+def test_the_drawn_ball_fits_both_cups_and_a_set_needs_a_ball_for_every_pair() -> None:
+    config = load_config("pouring")
+    small = {"name": "narrow", "size": [0.012, 0.03]}  # inner radius 9 mm: only balls up to 4.5 mm fit
+    balls = [{"name": "big", "size": [0.014]}, {"name": "tiny", "size": [0.004]}]
+    sets = {"human": {"cups": ["red_cup", "blue_cup", "narrow"], "balls": ["big", "tiny"]}}
+    task = Pouring(
+        {**config, "cups": [*config["cups"], small], "balls": balls, "sets": sets}, "human", "bimanual", "human"
+    )
+    drawn: dict[bool, set[str]] = {True: set(), False: set()}
+    for seed in range(60):
+        plan = task.sample_episode(seed)
+        with_narrow = "narrow" in {plan.targets["right"].name, plan.targets["left"].name}
+        drawn[with_narrow].add(plan.targets["ball"].name)
+    assert drawn[True] == {"tiny"} and drawn[False] == {"big", "tiny"}
+    cavity = task.cavities["narrow"]
+    assert cavity.fits(0.0045) and not cavity.fits(0.0046)
+    only_big = {"human": {"cups": ["red_cup", "narrow"], "balls": ["big"]}}
+    with pytest.raises(ConfigError, match="no ball fits both red_cup and narrow"):
+        Pouring(
+            {**config, "cups": [*config["cups"], small], "balls": balls, "sets": only_big}, "human", "bimanual", "human"
+        )
+
+
+def test_a_handle_is_a_box_on_the_cup_back_standing_on_its_base() -> None:
+    task = make_task("pouring", "locoman", "bimanual")
+    assert isinstance(task, Pouring)
+    assert task.cups and all(cup.name in task.handles for cup in task.cups), "the robot's cups all have a handle"
+    for cup in task.cups:
+        handle, cavity = task.handles[cup.name], task.cavities[cup.name]
+        assert cup.parts[-1] == handle and handle.shape == "box"
+        assert handle.pos[2] - handle.size[2] == pytest.approx(-cup.half_height), "it stands on the cup's base"
+        front = handle.pos[0] + handle.size[0]
+        assert -cup.radius < front < -(cup.radius - cavity.wall), "it reaches into the back wall, not the cavity"

@@ -4,7 +4,6 @@ turns, and whole demonstrations through the teleoperation path pour the ball and
 from __future__ import annotations
 
 import os
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -13,7 +12,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from human2locoman import geometry
 from human2locoman.data.validate import check_episode
-from human2locoman.errors import ConfigError
 from human2locoman.tasks.collect import CollectConfig, Demonstrator, collect
 from human2locoman.tasks.operators import make_operator
 from human2locoman.tasks.operators.pouring import HumanPourRig, TiltPath
@@ -89,8 +87,12 @@ def test_collect_writes_pouring_episodes_that_pass_the_checker(tmp_path) -> None
     assert len(files) == 1 and check_episode(files[0]) == []
 
 
-def test_locoman_pouring_has_no_operator_yet_and_says_so(human: Demonstrator) -> None:
-    plan = human.task.sample_episode(0)
-    robot_env = SimpleNamespace(config=SimpleNamespace(embodiment="locoman"))
-    with pytest.raises(ConfigError, match="no LocoMan pouring operator"):
-        make_operator(human.task, plan, robot_env)
+def test_human_pours_with_the_robot_mugs_and_the_small_ball(human: Demonstrator) -> None:
+    mug_seed = next(
+        seed
+        for seed in range(100)
+        if {human.task.sample_episode(seed).targets[hand].name for hand in ("right", "left")} <= set(human.task.handles)
+    )
+    assert human.task.sample_episode(mug_seed).targets["ball"].name == "small_ball", "the big balls do not fit a mug"
+    outcome = human.run(mug_seed)
+    assert outcome.result.success, outcome.result.explanation

@@ -4,9 +4,11 @@ Bimanual only. Two cups of the set stand at random spots of two table areas (the
 left hand's); the ball starts at the bottom of one of them (the *source*, either hand's), to be poured into
 the other (the *receiver*). A cup is hollow: a compound object (a bottom disc and a ring of thin wall boxes,
 :func:`~human2locoman.sim.scene.hollow_cylinder_parts`) inside its envelope cylinder ``size`` (radius, half
-height), with ``wall`` and ``bottom`` thicknesses from its config entry. The ball is *in* a cup when its
-centre is inside the cup's cavity: within the inner radius of the axis, above the bottom's top face and
-below the rim (in the cup's own frame, so a tilted cup still holds it).
+height), with ``wall`` and ``bottom`` thicknesses from its config entry, and optionally a ``handle``: a box
+standing on its base at its back (-x, towards the embodiment), which a gripper can close on. The ball is *in* a
+cup when its centre is inside the cup's cavity: within the inner radius of the axis, above the bottom's top face
+and below the rim (in the cup's own frame, so a tilted cup still holds it). The episode's ball is drawn among
+the set's balls that fit both drawn cups (:meth:`Cavity.fits`).
 
 Substeps: ``pick_up`` (both cups lifted ``lift`` above their resting height, each within
 ``grasp_distance`` of its hand's grasp point), ``pour`` (the ball in the receiver, not in the source),
@@ -23,7 +25,7 @@ import numpy as np
 
 from human2locoman import geometry
 from human2locoman.errors import ConfigError
-from human2locoman.sim.scene import ObjectSpec, hollow_cylinder_parts
+from human2locoman.sim.scene import GeomPart, ObjectSpec, hollow_cylinder_parts
 from human2locoman.tasks.base import (
     Area,
     EpisodePlan,
@@ -63,6 +65,23 @@ class Cavity:
         """Height of the bottom's top face in the cup frame (m)."""
         return self.bottom - self.half_height
 
+    def fits(self, ball_radius: float) -> bool:
+        """Whether a ball of ``ball_radius`` (m) fits: at most half the inner width across, and resting on the
+        bottom with its centre below the rim by at least its radius."""
+        depth = 2.0 * self.half_height - self.bottom
+        return 2.0 * ball_radius <= self.radius - self.wall and 2.0 * ball_radius <= depth
+
+
+def handle_part(radius: float, half_height: float, wall: float, handle: tuple[float, float, float]) -> GeomPart:
+    """The box ``handle`` (half length along x, half width, half height; m) of a cup of envelope ``radius`` and
+    ``half_height``: on the cup's back (-x), standing on its base, reaching into the wall by half its thickness."""
+    length, _, height = handle
+    if min(handle) <= 0:
+        raise ConfigError(f"handle half sizes must be positive, got {list(handle)}")
+    if height > half_height:
+        raise ConfigError(f"a handle {2 * height} m high does not fit a cup {2 * half_height} m high")
+    return GeomPart("box", handle, (-(radius - wall / 2.0 + length), 0.0, height - half_height))
+
 
 def _items(config: dict[str, Any], key: str, shape: str) -> dict[str, Item]:
     items = {}
@@ -74,10 +93,10 @@ def _items(config: dict[str, Any], key: str, shape: str) -> dict[str, Item]:
     return items
 
 
-def _cups(config: dict[str, Any]) -> tuple[dict[str, Item], dict[str, Cavity]]:
-    """The hollow cups of the config (``size`` radius + half height, optional ``wall`` and ``bottom``, m) and
-    their cavities, by name."""
-    items, cavities = {}, {}
+def _cups(config: dict[str, Any]) -> tuple[dict[str, Item], dict[str, Cavity], dict[str, GeomPart]]:
+    """The hollow cups of the config (``size`` radius + half height, optional ``wall`` and ``bottom``, m, and
+    ``handle`` half sizes), their cavities and their handles (cups that have one), by name."""
+    items, cavities, handles = {}, {}, {}
     for i, raw in enumerate(config.get("cups", [])):
         where = f"cups[{i}]"
         if not isinstance(raw, dict) or "parts" in raw:
@@ -87,17 +106,31 @@ def _cups(config: dict[str, Any]) -> tuple[dict[str, Item], dict[str, Cavity]]:
             wall, bottom = float(fields.pop("wall", DEFAULT_WALL_M)), float(fields.pop("bottom", DEFAULT_BOTTOM_M))
         except (TypeError, ValueError):
             raise ConfigError(f"{where}: wall and bottom must be numbers (m)") from None
+        raw_handle = fields.pop("handle", None)
         item = Item.from_dict({"shape": "cylinder", **fields}, where)
         if item.shape != "cylinder":
             raise ConfigError(f"{where}: must be a cylinder")
         radius, half_height = item.size
         try:
             parts = hollow_cylinder_parts(radius, half_height, wall, bottom)
+            if raw_handle is not None:
+                handles[item.name] = handle_part(radius, half_height, wall, _half_sizes(raw_handle, f"{where}.handle"))
+                parts = (*parts, handles[item.name])
         except ConfigError as exc:
             raise ConfigError(f"{where}: {exc}") from None
         items[item.name] = dataclasses.replace(item, parts=parts)
         cavities[item.name] = Cavity(radius, half_height, wall, bottom)
-    return items, cavities
+    return items, cavities, handles
+
+
+def _half_sizes(raw: Any, where: str) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(v) for v in raw)
+    except (TypeError, ValueError):
+        values = ()
+    if len(values) != 3:
+        raise ConfigError(f"{where}: expected 3 half sizes (m), got {raw!r}")
+    return values[0], values[1], values[2]
 
 
 class Pouring(Task):
@@ -115,9 +148,13 @@ class Pouring(Task):
         if object_set not in sets:
             raise ConfigError(f"pouring: unknown object set {object_set!r} (known: {sorted(sets)})")
         picked = sets[object_set] or {}
-        cups, self.cavities = _cups(config)
+        cups, self.cavities, self.handles = _cups(config)
         self.cups = chosen(cups, picked.get("cups"), f"pouring: sets.{object_set}.cups", 2)
         self.balls = chosen(_items(config, "balls", "sphere"), picked.get("balls"), f"pouring: sets.{object_set}.balls")
+        for i, first in enumerate(self.cups):
+            for second in self.cups[i + 1 :]:
+                if not self.fitting_balls(first, second):
+                    raise ConfigError(f"pouring: sets.{object_set}: no ball fits both {first.name} and {second.name}")
         self.lift = float(config.get("lift", 0.04))
         self.grasp_distance = float(config.get("grasp_distance", 0.08))
         self.upright_tilt = float(config.get("upright_tilt", 0.25))
@@ -139,6 +176,10 @@ class Pouring(Task):
             fixture_from_dict(raw, f"{where}.fixtures[{i}]") for i, raw in enumerate(scenes[body].get("fixtures", []))
         )
 
+    def fitting_balls(self, first: Item, second: Item) -> list[Item]:
+        """The set's balls that fit both cups (:meth:`Cavity.fits`), in the set's order."""
+        return [b for b in self.balls if all(self.cavities[c.name].fits(b.radius) for c in (first, second))]
+
     @property
     def items(self) -> tuple[Item, ...]:
         return (*self.cups, *self.balls)
@@ -148,11 +189,12 @@ class Pouring(Task):
         return (*self.fixtures, *parked)
 
     def sample_episode(self, seed: int) -> EpisodePlan:
-        """Two cups (one per hand's area) and a ball resting on the bottom of the source cup; targets ``right``
-        / ``left`` (the hands' cups), ``source``, ``receiver`` and ``ball``."""
+        """Two cups (one per hand's area) and a ball that fits both, resting on the bottom of the source cup;
+        targets ``right`` / ``left`` (the hands' cups), ``source``, ``receiver`` and ``ball``."""
         rng = np.random.default_rng(seed)
         cups = [self.cups[i] for i in rng.choice(len(self.cups), size=2, replace=False)]
-        ball = self.balls[int(rng.integers(len(self.balls)))]
+        fitting = self.fitting_balls(*cups)
+        ball = fitting[int(rng.integers(len(fitting)))]
         xy = sample_positions(rng, [cup.radius for cup in cups], list(self.areas))
         poses = {item.name: park_pose(i, item) for i, item in enumerate(self.items)}
         for cup, (x, y), area in zip(cups, xy, self.areas, strict=True):

@@ -25,7 +25,6 @@ from typing import Any
 import numpy as np
 
 from human2locoman import geometry
-from human2locoman.errors import ConfigError
 from human2locoman.tasks.base import EpisodePlan, Item
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import HumanRig, PathOperator
@@ -78,6 +77,10 @@ class HumanPourRig(HumanRig):
         return geometry.make_pose(tilt @ pose[:3, :3], grasp_point + tilt @ (pose[:3, 3] - grasp_point))
 
 
+SIDE_ROLL = np.pi / 2.0
+"""The wrist's roll (rad) while holding a cup from the side."""
+
+
 @dataclass(frozen=True)
 class PourStyle:
     """How one embodiment holds and pours (m, rad, s).
@@ -88,7 +91,8 @@ class PourStyle:
     ``station_forward_m`` in front of the cups' mean position and ``station_inward`` of the way from its own spot
     to the middle, and let go. The source's grasp point then comes to ``pour_height_m`` above the receiver's rim
     and ``pour_side_m`` to the source's side of its axis, from ``approach_m`` further out and ``clearance_m``
-    higher, while the wrist rolls the mouth towards the receiver by ``tilt``; it rolls back out the same way."""
+    higher, while the wrist rolls the mouth towards the receiver by ``tilt``; it rolls back out the same way.
+    On a low cup (:meth:`grip_height`, :meth:`held_roll`) the pinch is higher up and the wrist rolls less."""
 
     grip_below_rim: float
     approach_m: tuple[float, float]
@@ -100,6 +104,23 @@ class PourStyle:
     clearance_m: float
     tilt: tuple[float, float]
     tilt_s: float
+    grip_above_base_m: float
+    grip_below_rim_min_m: float
+    low_cup_m: float
+    low_cup_roll: float
+
+    def grip_height(self, cup: Item) -> float:
+        """Height (m) of the pinch over the centre of ``cup``: ``grip_below_rim`` under the rim, but on a low cup
+        no lower than ``grip_above_base_m`` over its base (the fingers below the pinch would meet the table) and
+        at least ``grip_below_rim_min_m`` under the rim."""
+        height = 2.0 * cup.half_height
+        above_base = max(height - self.grip_below_rim, min(self.grip_above_base_m, height - self.grip_below_rim_min_m))
+        return above_base - cup.half_height
+
+    def held_roll(self, cup: Item) -> float:
+        """The wrist's roll (rad) while holding ``cup``: a quarter turn, less on a low cup (the fingers below the
+        pinch then reach out over the table rather than under the cup's base)."""
+        return SIDE_ROLL if 2.0 * cup.half_height >= self.low_cup_m else self.low_cup_roll
 
 
 HUMAN_POUR = PourStyle(
@@ -113,13 +134,17 @@ HUMAN_POUR = PourStyle(
     clearance_m=0.02,
     tilt=(1.85, 2.0),
     tilt_s=1.2,
+    grip_above_base_m=0.036,
+    grip_below_rim_min_m=0.01,
+    low_cup_m=0.06,
+    low_cup_roll=np.pi / 4.0,
 )
-SIDE_ROLL = np.pi / 2.0
-"""The wrist's roll (rad) while holding a cup from the side."""
 OUTWARD = {"right": np.array([0.0, -1.0, 0.0]), "left": np.array([0.0, 1.0, 0.0])}
 """Each hand's side (unit, unified frame)."""
 UP = np.array([0.0, 0.0, 1.0])
 FORWARD = np.array([1.0, 0.0, 0.0])
+BACK_OUT_RISE = 0.5
+"""Having let go, the hand backs out this much up per unit outward (its fingers leave the rim before the body)."""
 
 
 class Choreography:
@@ -156,12 +181,12 @@ class Choreography:
             self.hold(hand, end_s - path.end_s)
         return end_s
 
-    def pick_up(self, hand: str, grasp: np.ndarray, pour: PourStyle) -> None:
+    def pick_up(self, hand: str, grasp: np.ndarray, pour: PourStyle, roll: float = SIDE_ROLL) -> None:
         """Reach beside ``grasp`` rolling the wrist (missing first, then correcting), come in open, close, lift."""
         style, out = self.styles[hand], OUTWARD[hand]
         away = float(self.rng.uniform(*pour.approach_m))
         missed = grasp + away * out + np.array([style.reach_error_m[0], 0.0, abs(style.reach_error_m[1])])
-        self.add(hand, 1.0, missed, True, SIDE_ROLL)
+        self.add(hand, 1.0, missed, True, roll)
         self.add(hand, 0.35, grasp + away * out, True)
         self.hold(hand, style.pause_s)
         self.add(hand, 0.6, grasp, True)
@@ -178,16 +203,18 @@ class Choreography:
         self.add(hand, 0.6, middle, False)
         self.add(hand, 0.6, target, False)
 
-    def set_down(self, hand: str, grasp: np.ndarray, pour: PourStyle) -> float:
-        """Lower the cup from ``lift_m`` above ``grasp`` onto the table, let go, back out and go back to rest;
-        the time at which the hand is clear of the cup."""
+    def set_down(self, hand: str, grasp: np.ndarray, pour: PourStyle, roll: float = SIDE_ROLL) -> float:
+        """Lower the cup from ``lift_m`` above ``grasp`` onto the table, let go, back out and go back to rest
+        (a wrist rolled by ``roll``, less than a quarter turn, unrolls while backing out); the time at which the
+        hand is clear of the cup."""
         style = self.styles[hand]
+        out = OUTWARD[hand] + BACK_OUT_RISE * UP
         self.add(hand, 0.6, grasp + 0.003 * UP, False)
         self.hold(hand, style.pause_s, False)
         self.hold(hand, self.seconds(hand, 0.3), True)
         self.hold(hand, 0.2, True)
-        self.add(hand, 0.5, grasp + pour.approach_m[0] * OUTWARD[hand], True)
-        self.add(hand, 0.4, grasp + pour.approach_m[0] * OUTWARD[hand] + pour.lift_m * UP, True)
+        self.add(hand, 0.5, grasp + pour.approach_m[0] * out, True, max(roll, SIDE_ROLL))
+        self.add(hand, 0.4, grasp + pour.approach_m[0] * out + pour.lift_m * UP, True)
         clear_s = self.paths[hand].end_s
         self.add(hand, 0.7, self.rig.rest(hand), True, 0.0)
         return clear_s
@@ -196,19 +223,22 @@ class Choreography:
 def pouring_operator(task: Pouring, plan: EpisodePlan, env: Any) -> PathOperator:
     """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
     if env.config.embodiment != "human":
-        raise ConfigError("pouring has a scripted operator for the human only (no LocoMan pouring operator yet)")
+        from human2locoman.tasks.operators.pouring_robot import robot_pouring_operator
+
+        return robot_pouring_operator(task, plan, env)
     rng = np.random.default_rng([plan.seed, 0x9047])
     cups: dict[str, Item] = {hand: plan.targets[hand] for hand in ("right", "left")}
     source = next(hand for hand, cup in cups.items() if cup.name == plan.targets["source"].name)
     receiver = "left" if source == "right" else "right"
     pour = HUMAN_POUR
     centres = {hand: np.asarray(env.object_pose(cup.name)[:3]) for hand, cup in cups.items()}
-    grasps = {hand: centres[hand] + (cup.half_height - pour.grip_below_rim) * UP for hand, cup in cups.items()}
+    grasps = {hand: centres[hand] + pour.grip_height(cup) * UP for hand, cup in cups.items()}
     rig = HumanPourRig(env, {hand: (0.0, 2.0 * cup.radius) for hand, cup in cups.items()})
     styles = {hand: Style.draw(rng, rig.hover, rig.reach_error_m, rig.carry_arc) for hand in cups}
     moves = Choreography(rig, styles, rng)
+    rolls = {hand: pour.held_roll(cup) for hand, cup in cups.items()}
     for hand in cups:
-        moves.pick_up(hand, grasps[hand], pour)
+        moves.pick_up(hand, grasps[hand], pour, rolls[hand])
     moves.sync(0.2)
 
     middle = 0.5 * (centres["right"] + centres["left"])
@@ -216,7 +246,7 @@ def pouring_operator(task: Pouring, plan: EpisodePlan, env: Any) -> PathOperator
     station += np.array([pour.station_forward_m + rng.uniform(-0.01, 0.01), rng.uniform(-0.01, 0.01), 0.0])
     station_grasp = station + (grasps[receiver] - centres[receiver])
     moves.carry(receiver, station_grasp + pour.lift_m * UP)
-    clear_s = moves.set_down(receiver, station_grasp, pour)
+    clear_s = moves.set_down(receiver, station_grasp, pour, rolls[receiver])
 
     rim = station[2] + cups[receiver].half_height
     pivot = np.array([station[0], station[1], rim]) + pour.pour_side_m * OUTWARD[source]
@@ -228,10 +258,10 @@ def pouring_operator(task: Pouring, plan: EpisodePlan, env: Any) -> PathOperator
     moves.carry(source, beside)
     moves.hold(source, styles[source].pause_s, False)
     tilt = float(rng.uniform(*pour.tilt))
-    moves.add(source, pour.tilt_s, pivot, False, SIDE_ROLL - tilt)
+    moves.add(source, pour.tilt_s, pivot, False, rolls[source] - tilt)
     moves.hold(source, float(rng.uniform(0.6, 0.9)), False)
-    moves.add(source, 0.9, beside, False, SIDE_ROLL)
+    moves.add(source, 0.9, beside, False, rolls[source])
     moves.carry(source, grasps[source] + pour.lift_m * UP, over_m=0.02)
-    moves.set_down(source, grasps[source], pour)
+    moves.set_down(source, grasps[source], pour, rolls[source])
     rig.tilts.update(moves.rolls)
     return PathOperator(rig, moves.paths, styles)

@@ -1,0 +1,167 @@
+"""LocoMan's scripted pouring demonstrator (sitting, both grippers), through eq. 1 and the whole-body controller.
+
+The robot's cups are mugs with a handle at the back (their bodies are wider than the jaws open parallel), standing
+at the table's back edge with the handle over it. Both grippers come down from above over the handles, close on
+them and lift the mugs. The receiver's hand puts its mug down on the source's side of the table, near the middle,
+lets go and goes back to rest (the two front legs collide when both grippers are near the middle). The source is
+carried over it and rolled *outward* about the forward axis through the grasp point (inward the sitting robot
+rolls only ~30 deg, and a ball leaves a cup only past 90 deg), so that its low lip lies over the receiver's mouth;
+the ball rolls out and drops in. It rolls back, goes back to its spot and is put down.
+
+:class:`RollingRig` turns the XR wrist so that the gripper rolls about a world axis while the grasp point stays
+on the path (eq. 1 maps the wrist's rotation relative to its reset onto the gripper's reset orientation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from human2locoman import geometry
+from human2locoman.errors import ConfigError
+from human2locoman.tasks.base import EpisodePlan, Item
+from human2locoman.tasks.operators.motion import Style
+from human2locoman.tasks.operators.pouring import FORWARD, UP, Choreography, TiltPath
+from human2locoman.tasks.operators.rigs import PathOperator, RobotRig, pinch_for_angle
+from human2locoman.tasks.pouring import Pouring
+
+OPEN_GRIP_RAD = 1.0
+"""The gripper opens only this far (about 2 cm clear of a handle's side): wider, the swinging jaw sweeps into
+the robot's own legs near the middle."""
+RISE_M = 0.07
+"""Having let go, the gripper rises this much (its open jaw clear of the handle) and goes back to this much above
+its rest (where it is clear of the mug, which stands just below the resting gripper)."""
+HANDS: tuple[str, str] = ("right", "left")
+INWARD: dict[str, np.ndarray] = {"right": np.array([0.0, 1.0, 0.0]), "left": np.array([0.0, -1.0, 0.0])}
+"""Each hand's inward direction (unit, unified frame)."""
+
+
+@dataclass(frozen=True)
+class RobotPourStyle:
+    """How LocoMan holds and pours (m, rad, s).
+
+    It grips a handle ``grip_above_m`` above its centre and lifts the mug by ``lift_m``. The receiver is put down
+    ``station_y_m`` (drawn) to the source's side of the middle. The source comes ``clearance_m`` over the
+    receiver's rim, rolled outward by ``tilt`` (drawn) over ``tilt_s``, its low lip ``lip_above_m`` (drawn) over
+    the receiver's rim and ``lip_inward_m`` inward of the receiver's axis (the ball keeps going outward as it
+    falls), and holds it there ``hold_s``."""
+
+    grip_above_m: float = 0.001
+    lift_m: float = 0.065
+    station_y_m: tuple[float, float] = (0.07, 0.08)
+    clearance_m: float = 0.02
+    tilts: tuple[tuple[float, float], ...] = ((1.6, 1.65), (1.8, 1.9))
+    tilt_s: tuple[float, ...] = (2.5, 1.2)
+    lip_above_m: tuple[float, float] = (0.015, 0.02)
+    lip_inward_m: float = 0.012
+    hold_s: tuple[float, float] = (0.8, 1.0)
+
+
+ROBOT_POUR = RobotPourStyle()
+
+
+class RollingRig(RobotRig):
+    """:class:`RobotRig` whose grippers also roll by their :class:`TiltPath` (``tilts[hand]``; none: no roll),
+    a world-axis rotation of the gripper about its grasp point."""
+
+    def __init__(self, env: Any) -> None:
+        super().__init__(env)
+        self.tilts: dict[str, TiltPath] = {}
+        self._reset_rotations = {
+            hand: geometry.rpy_to_matrix(self._p0[9 + 6 * i : 12 + 6 * i]) for i, hand in enumerate(HANDS)
+        }
+
+    def wrist(self, hand: str, grasp_point: np.ndarray, t: float) -> np.ndarray:
+        pose = super().wrist(hand, grasp_point, t)
+        if hand not in self.tilts:
+            return pose
+        reset = self._reset_rotations[hand]
+        return geometry.make_pose(reset.T @ self.tilts[hand].rotation(t) @ reset, pose[:3, 3])
+
+    def pinch(self, grip_open: bool) -> float:
+        return pinch_for_angle(self.mapping, OPEN_GRIP_RAD) if grip_open else super().pinch(False)
+
+
+def robot_pouring_operator(task: Pouring, plan: EpisodePlan, env: Any) -> PathOperator:
+    """LocoMan's demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
+    cups: dict[str, Item] = {hand: plan.targets[hand] for hand in HANDS}
+    missing = [cup.name for cup in cups.values() if cup.name not in task.handles]
+    if missing:
+        raise ConfigError(f"LocoMan pours only from cups with a handle (its jaws close on it), not {missing}")
+    rng = np.random.default_rng([plan.seed, 0x9048])
+    pour = ROBOT_POUR
+    source = next(hand for hand, cup in cups.items() if cup.name == plan.targets["source"].name)
+    receiver = "left" if source == "right" else "right"
+    centres = {hand: np.asarray(env.object_pose(cup.name)[:3]) for hand, cup in cups.items()}
+    rig = RollingRig(env)
+    handles = {
+        hand: geometry.rot_z(float(env.object_pose(cup.name)[5])) @ np.asarray(task.handles[cup.name].pos)
+        for hand, cup in cups.items()
+    }
+    grasps = {
+        hand: rig.grasp_target(hand, centres[hand] + handles[hand], 2.0 * task.handles[cup.name].size[1])
+        + (pour.grip_above_m - rig.grasp_above_centre_m) * UP
+        for hand, cup in cups.items()
+    }
+    styles = {hand: Style.draw(rng, rig.hover, rig.reach_error_m, rig.carry_arc) for hand in HANDS}
+    moves = Choreography(rig, styles, rng)
+    moves.rolls = {hand: TiltPath(INWARD[hand][1] * FORWARD).add(0.0, 0.0) for hand in HANDS}
+    for hand in HANDS:
+        _pick_up(moves, hand, grasps[hand], styles[hand], pour)
+    moves.sync(0.2)
+
+    station = np.array([centres[receiver][0], 0.0, centres[receiver][2]])
+    station += np.array([rng.uniform(-0.002, 0.002), float(rng.uniform(*pour.station_y_m)) * -INWARD[source][1], 0.0])
+    station_grasp = grasps[receiver] + (station - centres[receiver])
+    moves.carry(receiver, station_grasp + pour.lift_m * UP)
+    clear_s = _set_down(moves, receiver, station_grasp, rig)
+
+    source_cup, receiver_cup = cups[source], cups[receiver]
+    rim = station[2] + receiver_cup.half_height
+    lip = np.array([station[0], station[1], rim]) + pour.lip_inward_m * INWARD[source]
+    lip += float(rng.uniform(*pour.lip_above_m)) * UP + rng.uniform(-0.003, 0.003) * FORWARD
+    lip_from_grasp = centres[source] - grasps[source] + source_cup.half_height * UP - source_cup.radius * INWARD[source]
+    tilts = [float(rng.uniform(*tilt)) for tilt in pour.tilts]
+    pour_grasps = [lip - geometry.axis_angle_to_matrix(INWARD[source][1] * FORWARD * t) @ lip_from_grasp for t in tilts]
+    clear = rim + pour.clearance_m + (grasps[source] - centres[source])[2] + source_cup.half_height
+    above = np.array([*pour_grasps[0][:2], max(clear, pour_grasps[0][2])])
+    moves.hold(source, max(clear_s - moves.paths[source].end_s, 0.0), False)
+    moves.add(source, 0.6, np.array([*moves.paths[source].positions[-1][:2], above[2]]), False)
+    moves.add(source, 1.0, above, False)
+    moves.hold(source, styles[source].pause_s, False)
+    for tilt, pour_grasp, tilt_s in zip(tilts, pour_grasps, pour.tilt_s, strict=True):
+        moves.add(source, tilt_s, pour_grasp, False, tilt)
+        moves.hold(source, float(rng.uniform(*pour.hold_s)), False)
+    moves.add(source, 0.9, above, False, 0.0)
+    moves.carry(source, grasps[source] + pour.lift_m * UP)
+    _set_down(moves, source, grasps[source], rig)
+    rig.tilts.update(moves.rolls)
+    return PathOperator(rig, moves.paths, styles)
+
+
+def _pick_up(moves: Choreography, hand: str, grasp: np.ndarray, style: Style, pour: RobotPourStyle) -> None:
+    """Come over ``grasp`` from above (missing first, then correcting), open, come down, close, lift."""
+    missed = grasp + np.array([*style.reach_error_m, style.hover_m])
+    moves.add(hand, 1.0, missed, False)
+    moves.add(hand, 0.35, grasp + style.hover_m * UP, True)
+    moves.hold(hand, style.pause_s, True)
+    moves.add(hand, 0.6, grasp, True)
+    moves.hold(hand, 0.15, True)
+    moves.hold(hand, moves.seconds(hand, 0.8), False)
+    moves.hold(hand, style.pause_s, False)
+    moves.add(hand, 0.6, grasp + pour.lift_m * UP, False)
+
+
+def _set_down(moves: Choreography, hand: str, grasp: np.ndarray, rig: RobotRig) -> float:
+    """Lower the mug onto the table at ``grasp``, open, rise and go back to rest; the time the hand is clear."""
+    style = moves.styles[hand]
+    moves.add(hand, 0.6, grasp + 0.003 * UP, False)
+    moves.hold(hand, style.pause_s, False)
+    moves.hold(hand, moves.seconds(hand, 0.4), True)
+    moves.add(hand, 0.6, grasp + RISE_M * UP, True)
+    clear_s = moves.paths[hand].end_s
+    moves.add(hand, 0.8, rig.rest(hand) + RISE_M * UP, True, 0.0)
+    moves.hold(hand, 0.3, False)
+    return clear_s

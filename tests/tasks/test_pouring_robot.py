@@ -1,0 +1,65 @@
+"""LocoMan's scripted pouring demonstrator: the rolling rig turns the gripper about a world axis through eq. 1,
+``h2l collect`` dispatches it, it needs cups with a handle, and a whole demonstration (picked up, poured, put
+down) is recorded as an episode that passes the checker."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from human2locoman import geometry
+from human2locoman.data.validate import check_episode
+from human2locoman.errors import ConfigError
+from human2locoman.tasks.collect import CollectConfig, Demonstrator
+from human2locoman.tasks.operators import make_operator
+from human2locoman.tasks.operators.pouring import TiltPath
+from human2locoman.tasks.operators.pouring_robot import RollingRig
+from human2locoman.tasks.registry import make_task
+from human2locoman.teleop.mapping import scaled_relative_rotation
+
+POURING_SEED = 0
+"""A seed whose robot demonstration pours (about half of the seeds do, see benchmarks/RESULTS.md)."""
+
+
+@pytest.fixture(scope="module")
+def robot(tmp_path_factory: pytest.TempPathFactory) -> Demonstrator:
+    config = CollectConfig(task="pouring", body="locoman", mode="bimanual", progress=False)
+    demonstrator = Demonstrator(config, stage_dir=tmp_path_factory.mktemp("stage"))
+    yield demonstrator
+    demonstrator.close()
+
+
+def test_the_rolling_rig_turns_the_gripper_about_a_world_axis_and_keeps_its_grasp_point(robot: Demonstrator) -> None:
+    env = robot.env
+    env.reset(seed=0)
+    rig = RollingRig(env)
+    axis = np.array([1.0, 0.0, 0.0])
+    rig.tilts = {"left": TiltPath(axis).add(0.0, 0.0).add(1.0, 1.7)}
+    reset_gripper = geometry.rpy_to_matrix(env.default_command()[15:18])
+    grasp = rig.rest("left") + np.array([0.0, -0.1, 0.02])
+    upright, rolled = RollingRig(env).wrist("left", grasp, 1.0), rig.wrist("left", grasp, 1.0)
+    np.testing.assert_allclose(rolled[:3, 3], upright[:3, 3], atol=1e-12)
+    gripper = reset_gripper @ scaled_relative_rotation(rig.idle("left")[:3, :3], rolled[:3, :3], 1.0)
+    np.testing.assert_allclose(gripper, geometry.rot_x(1.7) @ reset_gripper, atol=1e-9)
+    assert rig.pinch(True) > rig.pinch(False)
+
+
+def test_locoman_pours_only_from_cups_with_a_handle(robot: Demonstrator) -> None:
+    plan = robot.task.sample_episode(POURING_SEED)
+    operator = make_operator(robot.task, plan, robot.env)
+    assert operator.duration_s > 10.0 and set(operator.paths) == {"right", "left"}
+    handleless = make_task("pouring", "locoman", "bimanual", object_set="ood")
+    with pytest.raises(ConfigError, match="handle"):
+        make_operator(handleless, handleless.sample_episode(0), robot.env)
+
+
+def test_robot_demonstration_pours_the_ball_and_records_a_valid_episode(robot: Demonstrator) -> None:
+    outcome = robot.run(POURING_SEED)
+    assert outcome.result.success, outcome.result.explanation
+    firsts = [int(np.argmax(outcome.result.flags[:, i])) for i in range(3)]
+    assert firsts[0] < firsts[1] < firsts[2], "picked up, then poured, then put down"
+    assert outcome.path is not None and check_episode(outcome.path) == []
