@@ -26,7 +26,9 @@ class ChannelsLastAdamW(torch.optim.AdamW):
 
     A channels_last parameter is passed with its gradient and moments permuted alike, so the kernel pairs
     the same elements whatever their layouts (they are channels_last too: autograd and AdamW's state
-    follow the parameter's layout, and then every view is contiguous).
+    follow the parameter's layout, and then every view is contiguous). It overrides torch's private
+    ``Adam._init_group`` (the lists it fills); tests/training/test_training_optim.py compares every update
+    and state with ``torch.optim.AdamW``'s, so a change there fails loudly.
     """
 
     def _init_group(self, group: dict[str, Any], *lists: list[Tensor]) -> Any:
