@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -14,10 +15,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from human2locoman import geometry
 from human2locoman.data.validate import check_episode
 from human2locoman.errors import ConfigError
+from human2locoman.sim.scene import object_body_name
 from human2locoman.tasks.collect import CollectConfig, Demonstrator
 from human2locoman.tasks.operators import make_operator
 from human2locoman.tasks.operators.pouring import TiltPath
-from human2locoman.tasks.operators.pouring_robot import RollingRig
+from human2locoman.tasks.operators.pouring_robot import PouringOperator, RollingRig
 from human2locoman.tasks.registry import make_task
 from human2locoman.teleop.mapping import scaled_relative_rotation
 
@@ -55,6 +57,34 @@ def test_locoman_pours_only_from_cups_with_a_handle(robot: Demonstrator) -> None
     handleless = make_task("pouring", "locoman", "bimanual", object_set="ood")
     with pytest.raises(ConfigError, match="handle"):
         make_operator(handleless, handleless.sample_episode(0), robot.env)
+
+
+def test_the_pour_is_planned_from_where_the_receiver_actually_stands(robot: Demonstrator) -> None:
+    task, env = robot.task, robot.env
+    plan = task.sample_episode(POURING_SEED)
+    receiver = plan.targets["receiver"].name
+
+    def pour_keyframes(offset: np.ndarray) -> np.ndarray:
+        """The source's keyframes from the replan on, with the receiver moved by ``offset (3,)`` beforehand."""
+        env.reset(seed=POURING_SEED, options={"object_poses": plan.object_poses})
+        operator = make_operator(task, plan, env)
+        assert isinstance(operator, PouringOperator)
+        path = operator.paths[operator.pour.hand]
+        nominal = [p.copy() for p in path.positions]
+        operator.wrist_pose(operator.pour.hand, operator.replan_s - 0.01)
+        assert all(np.array_equal(a, b) for a, b in zip(nominal, path.positions, strict=True)), "not before"
+        joint = env.model.joint(f"{object_body_name(receiver)}/free")
+        env.data.qpos[env.model.jnt_qposadr[joint.id] : env.model.jnt_qposadr[joint.id] + 3] += offset
+        mujoco.mj_forward(env.model, env.data)
+        operator.wrist_pose(operator.pour.hand, operator.replan_s)
+        assert len(path.positions) == len(nominal) and len(path.times) == len(path.positions)
+        return np.array(path.positions[operator._keyframes[0] :])
+
+    offset = np.array([0.01, 0.02, 0.0])
+    here, there = pour_keyframes(np.zeros(3)), pour_keyframes(offset)
+    over_receiver = 3  # the source over the receiver, before it rolls
+    np.testing.assert_allclose(there[over_receiver] - here[over_receiver], offset, atol=1e-5)
+    np.testing.assert_allclose(there[-1], here[-1], atol=1e-9, err_msg="it puts the source back at its own spot")
 
 
 def test_robot_demonstration_pours_the_ball_and_records_a_valid_episode(robot: Demonstrator) -> None:
