@@ -18,11 +18,15 @@ cups:
   - {name: yellow_cup, size: [0.032, 0.045], rgba: [0.95, 0.85, 0.15, 1], mass: 0.05}
   - {name: green_cup,  size: [0.034, 0.042], rgba: [0.25, 0.7, 0.3, 1],   mass: 0.05}
   - {name: pink_cup,   size: [0.033, 0.04],  rgba: [0.95, 0.5, 0.7, 1],   mass: 0.05}
-  # low mugs with a low handle at the back: the robot's jaws close on the handle (a cup's body is too wide for
-  # them), the human holds the body above it
-  - {name: red_mug,   size: [0.03, 0.019], handle: [0.02, 0.0148, 0.006], bottom: 0.006, rgba: [0.8, 0.15, 0.15, 1], mass: 0.04}
-  - {name: blue_mug,  size: [0.03, 0.019], handle: [0.02, 0.0148, 0.006], bottom: 0.006, rgba: [0.15, 0.3, 0.8, 1], mass: 0.04}
-  - {name: cream_mug, size: [0.03, 0.019], handle: [0.02, 0.0148, 0.006], bottom: 0.006, rgba: [0.95, 0.9, 0.75, 1], mass: 0.04}
+  # the robot's: low mugs with a low handle at the back. A mug's body is wider than the sitting robot's jaws are
+  # when their pads close parallel (3 cm apart), its handle just that wide: they close on the handle. Low, so that
+  # standing under the resting grippers they clear them; the human holds the body above the handle
+  - {name: red_mug,   size: [0.03, 0.019], bottom: 0.006, handle: [0.02, 0.0148, 0.006], mass: 0.04,
+     rgba: [0.8, 0.15, 0.15, 1]}
+  - {name: blue_mug,  size: [0.03, 0.019], bottom: 0.006, handle: [0.02, 0.0148, 0.006], mass: 0.04,
+     rgba: [0.15, 0.3, 0.8, 1]}
+  - {name: cream_mug, size: [0.03, 0.019], bottom: 0.006, handle: [0.02, 0.0148, 0.006], mass: 0.04,
+     rgba: [0.95, 0.9, 0.75, 1]}
   # out of distribution: other shapes, colours and textures: a tall narrow glass (translucent, gradient),
   # a wide low mug (dark, speckled)
   - {name: tall_glass, size: [0.03, 0.055], rgba: [0.7, 0.9, 0.95, 0.6], mass: 0.06, wall: 0.0025,
@@ -33,7 +37,7 @@ cups:
 balls:
   - {name: orange_ball, size: [0.014], rgba: [1.0, 0.55, 0.1, 1],  mass: 0.0027, friction: 0.8}
   - {name: white_ball,  size: [0.014], rgba: [0.97, 0.97, 0.97, 1], mass: 0.0027, friction: 0.8}
-  - {name: small_ball,  size: [0.013], rgba: [1.0, 0.6, 0.15, 1],  mass: 0.0025, friction: 0.8}
+  - {name: small_ball,  size: [0.013], rgba: [1.0, 0.6, 0.15, 1],  mass: 0.0025, friction: 0.8}  # fits a mug
   - {name: green_ball,  size: [0.012], rgba: [0.3, 0.9, 0.3, 1],  mass: 0.0035, friction: 0.8,
      texture: {kind: checker, rgb1: [0.3, 0.9, 0.3], rgb2: [0.95, 0.95, 0.95]}}
 
@@ -49,8 +53,8 @@ scenes:
     fixtures:
       - {name: table, shape: box, size: [0.3, 0.5, 0.375], pos: [0.6, 0.0, 0.375], rgba: [0.55, 0.4, 0.3, 1]}
     areas: [{center: [0.47, -0.2], half: [0.07, 0.08], z: 0.75}, {center: [0.47, 0.2], half: [0.07, 0.08], z: 0.75}]
-  locoman:  # sitting: a table under the grippers; a mug stands at its back edge, its handle over the edge
-    fixtures:   # (the jaws close on the handle from above, their lower part behind the edge)
+  locoman:  # sitting: a table under the grippers; a mug stands at its back edge, its handle over the edge (the
+    fixtures:   # jaws close on the handle from above, their lower part behind the edge)
       - {name: table, shape: box, size: [0.07, 0.32, 0.116], pos: [0.654, 0.0, 0.116], rgba: [0.55, 0.4, 0.3, 1]}
     areas:
       - {center: [0.609, -0.17], half: [0.003, 0.02], z: 0.232, centres: true}
