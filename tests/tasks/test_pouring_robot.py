@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 
+import h5py
 import mujoco
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from human2locoman import geometry
+from human2locoman.data.schema import ACTION_KEYS, OTHER_KEYS, PROPRIO_KEYS
 from human2locoman.data.validate import check_episode
 from human2locoman.errors import ConfigError
 from human2locoman.sim.scene import object_body_name
@@ -24,7 +26,7 @@ from human2locoman.tasks.registry import make_task
 from human2locoman.teleop.mapping import scaled_relative_rotation
 
 POURING_SEED = 0
-"""A seed whose robot demonstration pours (about half of the seeds do, see benchmarks/RESULTS.md)."""
+"""A seed whose robot demonstration pours (every seed of 100 measured does, see benchmarks/RESULTS.md)."""
 
 
 @pytest.fixture(scope="module")
@@ -87,9 +89,16 @@ def test_the_pour_is_planned_from_where_the_receiver_actually_stands(robot: Demo
     np.testing.assert_allclose(there[-1], here[-1], atol=1e-9, err_msg="it puts the source back at its own spot")
 
 
-def test_robot_demonstration_pours_the_ball_and_records_a_valid_episode(robot: Demonstrator) -> None:
+def test_robot_demonstration_pours_the_ball_records_a_valid_episode_and_repeats_with_its_seed(
+    robot: Demonstrator,
+) -> None:
     outcome = robot.run(POURING_SEED)
     assert outcome.result.success, outcome.result.explanation
     firsts = [int(np.argmax(outcome.result.flags[:, i])) for i in range(3)]
     assert firsts[0] < firsts[1] < firsts[2], "picked up, then poured, then put down"
     assert outcome.path is not None and check_episode(outcome.path) == []
+    again = robot.run(POURING_SEED)  # the pour is re-planned from the simulator's state: it must repeat too
+    assert again.path is not None and again.path != outcome.path
+    with h5py.File(outcome.path) as a, h5py.File(again.path) as b:
+        for key in (ACTION_KEYS["eef"], ACTION_KEYS["gripper"], PROPRIO_KEYS["eef"], OTHER_KEYS["joint_pos"]):
+            assert np.array_equal(a[key][()], b[key][()]), key
