@@ -13,6 +13,8 @@ timing from its seed.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
@@ -29,23 +31,58 @@ from human2locoman.tasks.scooping import Scooping, blade
 GRIP_ALONG = 0.1
 """The pinch holds the handle this fraction of its half length ahead of its middle (toward the blade, over
 the shovel's centre of mass)."""
-SCOOP_CLEARANCE_M = 0.012
-"""The blade's front edge starts this far behind the clump."""
-WALL_PRESS_M = 0.0
-"""The blade slides on until its front edge would be this far into the litter box's far wall (the hand gives,
-the wall stops the blade): the clump, pushed ahead, is stopped by the wall and rides up onto the blade."""
-BLADE_LIFT_M = 0.0005
-"""The blade's front edge slides this high above the litter box's floor ..."""
-SCOOP_PITCH = (0.0, 0.04)
-"""... with the blade tipped down this much (rad, drawn per episode), a ramp for the clump."""
-SCOOP_RISE_M = 0.008
-"""At the wall the blade tips up while rising this much: the clump rolls back onto it, against the back plate ..."""
-CARRY_PITCH = (-0.2, -0.14)
-"""... and the blade stays tipped up this much (rad, drawn per episode) until it is over the bin."""
-RIM_CLEARANCE_M = 0.035
-"""Carried, the blade's lowest point passes this high over a rim."""
-DUMP_ROLL = (1.0, 1.15)
-"""How far the shovel is rolled over the bin (rad, drawn per episode)."""
+UP = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class ScoopMotion:
+    """How a demonstrator scoops (m; rad ranges drawn per episode). The blade's front edge starts ``clearance_m``
+    behind the clump and slides ``blade_lift_m`` above the litter box's floor, tipped down by ``scoop_pitch`` (a
+    ramp for the clump), until it is ``wall_gap_m`` from the far wall (the clump, pushed ahead, is stopped by the
+    wall and rides up onto the blade); there the blade tips up to ``carry_pitch`` while backing off to
+    ``back_off_m`` from the wall and rising ``rise_m`` (the clump rolls back onto it, against the back plate) and
+    stays so until it is over the bin. Carried, the blade's lowest point passes ``rim_clearance_m`` over a rim;
+    over the bin the shovel is rolled by ``dump_roll``. The defaults are what both embodiments share."""
+
+    blade_lift_m: float
+    wall_gap_m: float
+    back_off_m: float
+    rim_clearance_m: float
+    dump_roll: tuple[float, float]
+    clearance_m: float = 0.012
+    scoop_pitch: tuple[float, float] = (0.0, 0.04)
+    rise_m: float = 0.008
+    carry_pitch: tuple[float, float] = (-0.2, -0.14)
+
+    def __post_init__(self) -> None:
+        if min(self.blade_lift_m, self.wall_gap_m, self.rise_m) < 0 or min(self.clearance_m, self.rim_clearance_m) <= 0:
+            raise ConfigError(f"scoop motion: clearances must be positive, lifts and gaps >= 0, got {self}")
+        if self.back_off_m < self.wall_gap_m:
+            raise ConfigError(f"scoop motion: back_off_m must be at least wall_gap_m, got {self}")
+        if any(low > high for low, high in (self.dump_roll, self.scoop_pitch, self.carry_pitch)):
+            raise ConfigError(f"scoop motion: each range must be (low, high), got {self}")
+
+
+HUMAN_SCOOP = ScoopMotion(
+    blade_lift_m=0.0005, wall_gap_m=0.0, back_off_m=0.002, rim_clearance_m=0.035, dump_roll=(1.0, 1.15)
+)
+"""The human's scoop: the blade slides on into the far wall (the hand gives, the wall stops the blade)."""
+
+
+@dataclass(frozen=True)
+class Scoop:
+    """One episode's scoop in world grasp points ``(3,)`` (see :func:`plan_scoop`): the stroke's ``start`` behind
+    the clump and ``end`` at the wall, tipped down by ``pitch``; ``scooped``, tipped up by ``carry`` (rad);
+    ``above_box (3,)`` the lift that carries the blade over the litter box's rim, ``bin_top`` the height (m) it
+    passes the bin's rim at."""
+
+    pitch: float
+    carry: float
+    start: np.ndarray
+    end: np.ndarray
+    scooped: np.ndarray
+    above_box: np.ndarray
+    bin_top: float
 
 
 class ToolRig(HumanRig):
@@ -57,7 +94,7 @@ class ToolRig(HumanRig):
     def __init__(self, env: Any, pinches: dict[str, tuple[float, float]], axis: np.ndarray, turns: HandPath) -> None:
         super().__init__(env, pinches)
         self.axis = np.asarray(axis, dtype=np.float64) / np.linalg.norm(axis)
-        self.across = np.cross(np.array([0.0, 0.0, 1.0]), self.axis)
+        self.across = np.cross(UP, self.axis)
         self.turns = turns
 
     def turn(self, t: float) -> np.ndarray:
@@ -114,6 +151,58 @@ def blade_edge_grasp(blade_part: GeomPart, grip_local: np.ndarray, edge: np.ndar
     return np.asarray(origin + rotation @ grip_local)
 
 
+def drawn_seconds(rng: np.random.Generator, style: Style) -> Callable[[float], float]:
+    """A segment's duration (s) from its ``base`` one: varied +-10% by ``rng`` at each call, at ``style``'s speed."""
+
+    def seconds(base: float) -> float:
+        return base * float(rng.uniform(0.9, 1.1)) / style.speed
+
+    return seconds
+
+
+def plan_scoop(
+    motion: ScoopMotion,
+    task: Scooping,
+    plan: EpisodePlan,
+    grasp_for: Callable[[np.ndarray, float], np.ndarray],
+    rng: np.random.Generator,
+) -> Scoop:
+    """The scoop of ``plan``'s clump by ``motion`` (its pitches drawn from ``rng``, the scoop's first then the
+    carry's); ``grasp_for(edge (3,), pitch)`` is the world grasp point that puts the blade's front edge at
+    ``edge`` (:func:`blade_edge_grasp`)."""
+    clump = plan.targets["litter"]
+    litter = plan.object_poses[clump.name][:3]
+    floor = task.litter_box.z + motion.blade_lift_m
+    pitch = float(rng.uniform(*motion.scoop_pitch))
+    start = grasp_for(np.array([litter[0] - clump.radius - motion.clearance_m, litter[1], floor]), pitch)
+    far_wall = task.litter_box.center[0] + task.litter_box.half[0]
+    end = grasp_for(np.array([far_wall - motion.wall_gap_m, litter[1], floor]), pitch)
+    carry = float(rng.uniform(*motion.carry_pitch))
+    scooped = grasp_for(np.array([far_wall - motion.back_off_m, litter[1], floor + motion.rise_m]), carry)
+    above_box = (task.litter_box.height + motion.rim_clearance_m) * UP
+    bin_top = task.bin.z + task.bin.height + motion.rim_clearance_m
+    return Scoop(pitch, carry, start, end, scooped, above_box, bin_top)
+
+
+def add_scoop_stroke(
+    path: ToolPath,
+    scoop: Scoop,
+    yaw: float,
+    seconds: Callable[[float], float],
+    pause_s: float,
+    unified: Callable[[np.ndarray], np.ndarray],
+) -> None:
+    """Keyframe ``path`` from over ``scoop.start``: the tipped blade down into the box behind the clump, along
+    its floor to the wall, tipped up there and lifted out of the box, the tool yawed by ``yaw`` throughout
+    (``unified`` maps world points into the path's frame)."""
+    tipped, held = (0.0, yaw, scoop.pitch), (0.0, yaw, scoop.carry)
+    path.add(seconds(0.5), unified(scoop.start + 0.3 * scoop.above_box), False, tipped).hold(pause_s, False)
+    path.add(seconds(0.5), unified(scoop.start), False, tipped).hold(0.2, False)
+    path.add(seconds(1.4), unified(scoop.end), False, tipped).hold(pause_s, False)
+    path.add(seconds(0.7), unified(scoop.scooped), False, held).hold(0.2, False)
+    path.add(seconds(1.0), unified(scoop.scooped + scoop.above_box), False, held)
+
+
 def scooping_operator(task: Scooping, plan: EpisodePlan, env: Any) -> PathOperator:
     """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses); LocoMan's is
     :func:`.scooping_robot.scooping_robot_operator`."""
@@ -142,51 +231,33 @@ def _plan_path(
     path: ToolPath, task: Scooping, plan: EpisodePlan, rng: np.random.Generator, style: Style, unified: Any
 ) -> None:
     """Keyframe ``path`` (unified frame) from its start: the whole demonstration."""
-    shovel, clump = plan.targets["shovel"], plan.targets["litter"]
+    shovel = plan.targets["shovel"]
     blade_part, grip_local = blade(shovel), handle_grasp(shovel)
     yaw = float(plan.object_poses[shovel.name][5])
     bx = blade_part.size[0]
-
-    def seconds(base: float) -> float:
-        return base * float(rng.uniform(0.9, 1.1)) / style.speed
-
+    seconds = drawn_seconds(rng, style)
     grasp_for = partial(blade_edge_grasp, blade_part, grip_local)
-
-    up = np.array([0.0, 0.0, 1.0])
     rest = plan.object_poses[shovel.name]
     rest_grasp = rest[:3] + geometry.rot_z(yaw) @ grip_local
     hover, lift = style.hover_m, HumanRig.lift_m * 0.6
     forward = -float(geometry.wrap_angle(yaw))
-    litter = plan.object_poses[clump.name][:3]
-    floor = task.litter_box.z + BLADE_LIFT_M
-    pitch = float(rng.uniform(*SCOOP_PITCH))
-    scoop_start = grasp_for(np.array([litter[0] - clump.radius - SCOOP_CLEARANCE_M, litter[1], floor]), pitch)
-    far_wall = task.litter_box.center[0] + task.litter_box.half[0]
-    scoop_end = grasp_for(np.array([far_wall + WALL_PRESS_M, litter[1], floor]), pitch)
-    carry = float(rng.uniform(*CARRY_PITCH))
-    scooped = grasp_for(np.array([far_wall - 0.002, litter[1], floor + SCOOP_RISE_M]), carry)
-    above_box = (task.litter_box.height + RIM_CLEARANCE_M) * up
-    bin_top = task.bin.z + task.bin.height + RIM_CLEARANCE_M
-    over_bin = grasp_for(np.array([task.bin.center[0] + bx, task.bin.center[1], bin_top]), 0.0)
-    roll = float(rng.uniform(*DUMP_ROLL)) * (1.0 if rng.random() < 0.5 else -1.0)
+    scoop = plan_scoop(HUMAN_SCOOP, task, plan, grasp_for, rng)
+    over_bin = grasp_for(np.array([task.bin.center[0] + bx, task.bin.center[1], scoop.bin_top]), 0.0)
+    roll = float(rng.uniform(*HUMAN_SCOOP.dump_roll)) * (1.0 if rng.random() < 0.5 else -1.0)
     missed = rest_grasp + np.array([*style.reach_error_m, hover])
-    flat, pointed, tipped, held = (0.0, 0.0, 0.0), (0.0, forward, 0.0), (0.0, forward, pitch), (0.0, forward, carry)
+    flat, pointed, held = (0.0, 0.0, 0.0), (0.0, forward, 0.0), (0.0, forward, scoop.carry)
 
-    path.add(seconds(1.0), unified(missed), True, flat).add(seconds(0.35), unified(rest_grasp + hover * up), True, flat)
+    path.add(seconds(1.0), unified(missed), True, flat).add(seconds(0.35), unified(rest_grasp + hover * UP), True, flat)
     path.hold(style.pause_s).add(seconds(0.6), unified(rest_grasp), True, flat).hold(0.15)
     path.hold(seconds(0.8), False).hold(style.pause_s, False)
-    path.add(seconds(0.5), unified(rest_grasp + lift * up), False, flat)
-    path.add(seconds(0.8), unified(scoop_start + above_box), False, pointed)
-    path.add(seconds(0.5), unified(scoop_start + 0.3 * above_box), False, tipped).hold(style.pause_s, False)
-    path.add(seconds(0.5), unified(scoop_start), False, tipped).hold(0.2, False)
-    path.add(seconds(1.4), unified(scoop_end), False, tipped).hold(style.pause_s, False)
-    path.add(seconds(0.7), unified(scooped), False, held).hold(0.2, False)
-    path.add(seconds(1.0), unified(scooped + above_box), False, held)
+    path.add(seconds(0.5), unified(rest_grasp + lift * UP), False, flat)
+    path.add(seconds(0.8), unified(scoop.start + scoop.above_box), False, pointed)
+    add_scoop_stroke(path, scoop, forward, seconds, style.pause_s, unified)
     path.add(seconds(1.4), unified(over_bin), False, held).hold(style.pause_s, False)
-    path.add(seconds(0.8), unified(over_bin), False, (roll, forward, carry)).hold(seconds(0.6), False)
+    path.add(seconds(0.8), unified(over_bin), False, (roll, forward, scoop.carry)).hold(seconds(0.6), False)
     path.add(seconds(0.8), unified(over_bin), False, pointed)
     path.add(seconds(1.0), unified(np.array([*rest_grasp[:2], over_bin[2]])), False, flat)
-    path.add(seconds(0.6), unified(rest_grasp + hover * up), False, flat).hold(style.pause_s, False)
-    path.add(seconds(0.6), unified(rest_grasp + 0.002 * up), False, flat).hold(0.15, False)
+    path.add(seconds(0.6), unified(rest_grasp + hover * UP), False, flat).hold(style.pause_s, False)
+    path.add(seconds(0.6), unified(rest_grasp + 0.002 * UP), False, flat).hold(0.15, False)
     path.hold(seconds(0.4), True).hold(0.2, True)
-    path.add(seconds(0.5), unified(rest_grasp + hover * up), True, flat)
+    path.add(seconds(0.5), unified(rest_grasp + hover * UP), True, flat)

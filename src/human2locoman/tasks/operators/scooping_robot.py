@@ -20,7 +20,17 @@ from human2locoman import geometry
 from human2locoman.tasks.base import EpisodePlan
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import PathOperator
-from human2locoman.tasks.operators.scooping import ToolPath, blade_edge_grasp, handle_grasp, to_frame
+from human2locoman.tasks.operators.scooping import (
+    UP,
+    ScoopMotion,
+    ToolPath,
+    add_scoop_stroke,
+    blade_edge_grasp,
+    drawn_seconds,
+    handle_grasp,
+    plan_scoop,
+    to_frame,
+)
 from human2locoman.tasks.operators.shoe_rack import LEAN_M, LeaningRig
 from human2locoman.tasks.scooping import Scooping, blade
 from human2locoman.teleop.xr import HANDS
@@ -34,21 +44,12 @@ APPROACH_M = 0.06
 """The open gripper lines up this far behind the grasp point, then slides in along the handle ..."""
 LIFT_M = 0.04
 """... and, closed, lifts the shovel this much off its stand."""
-SCOOP_CLEARANCE_M = 0.012
-BLADE_LIFT_M = 0.001
-SCOOP_PITCH = (0.0, 0.04)
-SCOOP_RISE_M = 0.008
-CARRY_PITCH = (-0.2, -0.14)
-RIM_CLEARANCE_M = 0.03
-DUMP_ROLL = (1.05, 1.2)
-"""As the human's (:mod:`.scooping`): the blade's front edge starts behind the clump, slides this high over
-the floor, tipped down this much (rad); at the wall it tips up and rises; it is carried this much tipped up,
-its lowest point this high over rims, and rolled this much (rad, toward the bin) to dump."""
-WALL_GAP_M = 0.003
-"""The blade slides on until its front edge is this far from the far wall (pressed into it, the clump wedges
-and is flung out as the blade rises) ..."""
-BACK_OFF_M = 0.012
-"""... and backs off to this far from it while tipping up."""
+ROBOT_SCOOP = ScoopMotion(
+    blade_lift_m=0.001, wall_gap_m=0.003, back_off_m=0.012, rim_clearance_m=0.03, dump_roll=(1.05, 1.2)
+)
+"""The robot's scoop (:class:`.scooping.ScoopMotion`): the blade stops short of the far wall (pressed into it,
+the clump wedges and is flung out as the blade rises) and backs off further while tipping up; it is rolled
+toward the bin."""
 DUMP_SHORT_M = 0.025
 """The blade's centre stops this far short of the bin's centre (the rolled clump falls on toward it) ..."""
 TORSO_YAW = 0.15
@@ -118,51 +119,32 @@ def _plan_path(
     grip_local = np.array(handle.pos) + np.array([GRIP_AHEAD_M, lateral, GRIP_ABOVE_M])
     yaw = float(plan.object_poses[shovel.name][5])
     bx = blade_part.size[0]
-
-    def seconds(base: float) -> float:
-        return base * float(rng.uniform(0.9, 1.1)) / style.speed
-
+    seconds = drawn_seconds(rng, style)
     grasp_for = partial(blade_edge_grasp, blade_part, grip_local)
-
-    up = np.array([0.0, 0.0, 1.0])
     rest = plan.object_poses[shovel.name]
     rest_grasp = rest[:3] + geometry.rot_z(yaw) @ grip_local
     behind = rest_grasp - APPROACH_M * geometry.rot_z(yaw)[:, 0]
-    litter = plan.object_poses[clump.name][:3]
-    floor = task.litter_box.z + BLADE_LIFT_M
-    pitch = float(rng.uniform(*SCOOP_PITCH))
-    scoop_start = grasp_for(np.array([litter[0] - clump.radius - SCOOP_CLEARANCE_M, litter[1], floor]), pitch)
-    far_wall = task.litter_box.center[0] + task.litter_box.half[0]
-    scoop_end = grasp_for(np.array([far_wall - WALL_GAP_M, litter[1], floor]), pitch)
-    carry = float(rng.uniform(*CARRY_PITCH))
-    scooped = grasp_for(np.array([far_wall - BACK_OFF_M, litter[1], floor + SCOOP_RISE_M]), carry)
-    above_box = (task.litter_box.height + RIM_CLEARANCE_M) * up
-    bin_top = task.bin.z + task.bin.height + RIM_CLEARANCE_M
-    toward_bin = float(np.sign(task.bin.center[1] - litter[1]))
-    dump_at = np.array([task.bin.center[0] + bx, task.bin.center[1] - toward_bin * DUMP_SHORT_M, bin_top])
+    scoop = plan_scoop(ROBOT_SCOOP, task, plan, grasp_for, rng)
+    toward_bin = float(np.sign(task.bin.center[1] - plan.object_poses[clump.name][1]))
+    dump_at = np.array([task.bin.center[0] + bx, task.bin.center[1] - toward_bin * DUMP_SHORT_M, scoop.bin_top])
     over_bin = grasp_for(dump_at, 0.0)
-    over_bin[2] = max(over_bin[2], scooped[2] + above_box[2])
-    roll = -toward_bin * float(rng.uniform(*DUMP_ROLL))
-    on_stand, aligned = (0.0, yaw, 0.0), (0.0, 0.0, 0.0)
-    tipped, held = (0.0, 0.0, pitch), (0.0, 0.0, carry)
+    over_bin[2] = max(over_bin[2], scoop.scooped[2] + scoop.above_box[2])
+    roll = -toward_bin * float(rng.uniform(*ROBOT_SCOOP.dump_roll))
+    on_stand, aligned, held = (0.0, yaw, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, scoop.carry)
 
-    path.add(seconds(1.0), unified(behind + style.hover_m * up), False, on_stand)
+    path.add(seconds(1.0), unified(behind + style.hover_m * UP), False, on_stand)
     path.add(seconds(0.5), unified(behind), True, on_stand).hold(style.pause_s, True)
     path.add(seconds(0.8), unified(rest_grasp), True, on_stand).hold(0.15, True)
     path.hold(seconds(0.8), False).hold(style.pause_s, False)
-    path.add(seconds(0.6), unified(rest_grasp + LIFT_M * up), False, on_stand)
-    path.add(seconds(1.0), unified(scoop_start + above_box), False, aligned)
-    path.add(seconds(0.5), unified(scoop_start + 0.3 * above_box), False, tipped).hold(style.pause_s, False)
-    path.add(seconds(0.5), unified(scoop_start), False, tipped).hold(0.2, False)
-    path.add(seconds(1.4), unified(scoop_end), False, tipped).hold(style.pause_s, False)
-    path.add(seconds(0.7), unified(scooped), False, held).hold(0.2, False)
-    path.add(seconds(1.0), unified(scooped + above_box), False, held)
+    path.add(seconds(0.6), unified(rest_grasp + LIFT_M * UP), False, on_stand)
+    path.add(seconds(1.0), unified(scoop.start + scoop.above_box), False, aligned)
+    add_scoop_stroke(path, scoop, 0.0, seconds, style.pause_s, unified)
     rig.turn(toward_bin * TORSO_YAW, path.hand.end_s)
     path.add(seconds(1.4), unified(over_bin), False, held).hold(style.pause_s, False)
-    path.add(seconds(0.8), unified(over_bin), False, (roll, 0.0, carry)).hold(seconds(0.6), False)
+    path.add(seconds(0.8), unified(over_bin), False, (roll, 0.0, scoop.carry)).hold(seconds(0.6), False)
     path.add(seconds(0.8), unified(over_bin), False, aligned)
     rig.turn(0.0, path.hand.end_s)
     path.add(seconds(1.2), unified(rest_grasp + np.array([0.0, 0.0, over_bin[2] - rest_grasp[2]])), False, on_stand)
-    path.add(seconds(0.8), unified(rest_grasp + 0.002 * up), False, on_stand).hold(style.pause_s, False)
+    path.add(seconds(0.8), unified(rest_grasp + 0.002 * UP), False, on_stand).hold(style.pause_s, False)
     path.hold(seconds(0.5), True).hold(0.2, True)
     path.add(seconds(0.7), unified(behind), True, on_stand)
