@@ -20,7 +20,7 @@ import cv2
 import h5py
 import numpy as np
 
-from human2locoman import geometry
+from human2locoman import atomic, geometry
 from human2locoman.data import schema
 from human2locoman.embodiments import Embodiment, Registry, default_registry
 from human2locoman.errors import ConfigError, DataError
@@ -265,17 +265,8 @@ def write_episode(
     path = Path(path)
     embodiment = (registry or default_registry())[episode.embodiment]
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with h5py.File(tmp, "w") as f:
-            _write_contents(f, episode, embodiment, compress, jpeg_quality)
-            f.flush()
-        _fsync(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    _fsync(path.parent)
+    with atomic.writing(path) as tmp, h5py.File(tmp, "w") as f:
+        _write_contents(f, episode, embodiment, compress, jpeg_quality)
     return path
 
 
@@ -375,14 +366,6 @@ def _write_images(f: h5py.File, key: str, frames: np.ndarray, compress: bool, qu
     dataset = f.create_dataset(key, shape=(len(frames),), dtype=h5py.vlen_dtype(np.uint8))
     for t, frame in enumerate(frames):
         dataset[t] = encode_jpeg(frame, quality)
-
-
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _image_datasets(f: h5py.File) -> dict[str, h5py.Dataset]:

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from human2locoman import atomic
 from human2locoman.data.episode import EpisodeFile, decode_jpeg
 from human2locoman.data.transforms import resize
 from human2locoman.embodiments import Registry
@@ -86,7 +87,7 @@ def open_frame_cache(
             manifest = found
         else:
             manifest = _build(cache_dir, stem, view, size, sources, entries, registry, skip_bad, progress)
-            _write_json_atomic(manifest_path, manifest)
+            atomic.write_text(manifest_path, json.dumps(manifest, indent=1))
             for stale in cache_dir.glob(f"{stem}-*.npy"):
                 if stale.name != manifest["array"]:
                     stale.unlink(missing_ok=True)
@@ -149,9 +150,8 @@ def _build(
     starts = np.concatenate([[0], np.cumsum([s.length for s in sources])]).astype(int)
     total = int(starts[-1])
     array_name = f"{stem}-{os.getpid()}-{time.time_ns():x}.npy"
-    tmp = cache_dir / f".{array_name}.tmp"
     episodes = [dict(e, start=int(start)) for e, start in zip(entries, starts[:-1], strict=True)]
-    try:
+    with atomic.writing(cache_dir / array_name) as tmp:
         array = np.lib.format.open_memmap(tmp, mode="w+", dtype=np.uint8, shape=(total, *size, 3))
         bar = tqdm(
             total=total, desc=f"caching {view} frames at {size[0]}x{size[1]}", unit="frame", disable=not progress
@@ -167,11 +167,6 @@ def _build(
                     entry["failed"] = str(exc)
         array.flush()
         del array
-        _fsync(tmp)
-        os.replace(tmp, cache_dir / array_name)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     return {
         "format": FORMAT,
         "version": VERSION,
@@ -210,21 +205,6 @@ def _decode_episode(
                 frames = [resize(episode.image(view, t), size) for t in steps]
             out[first : first + len(frames)] = frames
             bar.update(len(frames))
-
-
-def _write_json_atomic(path: Path, content: dict[str, Any]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(json.dumps(content, indent=1))
-    _fsync(tmp)
-    os.replace(tmp, path)
-
-
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 class CachedFrames:

@@ -15,7 +15,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
-import os
 import random
 import shutil
 from collections.abc import Mapping, Sequence
@@ -29,7 +28,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 from torch import nn
 
-from human2locoman import __version__
+from human2locoman import __version__, atomic
 from human2locoman.embodiments import Embodiment, Registry, default_registry
 from human2locoman.errors import ConfigError, DataError
 
@@ -150,19 +149,6 @@ def load_optimizer_state(
 # ---------------------------------------------------------------------------------------------- files
 
 
-def _fsync_file(path: Path) -> None:
-    with open(path, "rb") as handle:
-        os.fsync(handle.fileno())
-
-
-def _fsync_dir(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
 def _state_tensors(module: nn.Module) -> dict[str, torch.Tensor]:
     # clone: safetensors refuses tensors that share storage (tied weights, views).
     return {k: v.detach().cpu().contiguous().clone() for k, v in module.state_dict().items()}
@@ -183,13 +169,13 @@ def save_checkpoint(
         save_file(flatten_optimizer_state(optimizer, model), str(tmp / OPTIMIZER_FILE), metadata={"format": "pt"})
     (tmp / META_FILE).write_text(meta.to_json())
     for child in tmp.iterdir():
-        _fsync_file(child)
-    _fsync_dir(tmp)
+        atomic.fsync_path(child)
+    atomic.fsync_path(tmp)
     shutil.rmtree(old, ignore_errors=True)
     if target.exists():
         target.rename(old)
     tmp.rename(target)
-    _fsync_dir(target.parent)
+    atomic.fsync_path(target.parent)
     shutil.rmtree(old, ignore_errors=True)
     return target
 

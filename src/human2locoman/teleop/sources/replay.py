@@ -9,13 +9,13 @@ poll by poll therefore reproduces a run exactly, frame for frame and gap for gap
 
 from __future__ import annotations
 
-import os
 import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from human2locoman import atomic
 from human2locoman.errors import DataError, MessageError
 from human2locoman.teleop.sources.base import XRSource
 from human2locoman.teleop.xr import XRFrame
@@ -66,16 +66,8 @@ class StreamRecorder:
         arrays["polls"] = np.array(self._polls, dtype=np.int64)
         arrays["version"] = np.array(STREAM_VERSION, dtype=np.int64)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
-        try:
-            with open(tmp, "wb") as fh:
-                np.savez(fh, allow_pickle=False, **arrays)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, self.path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
+        with atomic.writing(self.path) as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, allow_pickle=False, **arrays)
         return self.path
 
 
