@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from human2locoman import atomic
 from human2locoman.errors import ConfigError, DataError
 
 DEFAULT_STD_FLOOR = 1e-2
@@ -150,11 +151,8 @@ class Statistics:
         return cls.from_dict(raw, source)
 
     def save(self, path: str | Path) -> None:
-        """Write atomically (temporary file + rename)."""
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(self.to_json())
-        tmp.replace(path)
+        """Write atomically (:mod:`human2locoman.atomic`)."""
+        atomic.write_text(path, self.to_json())
 
     @classmethod
     def load(cls, path: str | Path) -> Statistics:

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from human2locoman import atomic
 from human2locoman.evaluation.evaluate import VIDEO_DIR, EvalResult
 from human2locoman.evaluation.rollout import RolloutRecord
 
@@ -25,9 +26,9 @@ def write_report(result: EvalResult, out: Path) -> dict[str, Path]:
     """Write the JSON result, the markdown summary and the plot into ``out``; returns their paths."""
     out.mkdir(parents=True, exist_ok=True)
     paths = {"json": out / JSON_FILE, "markdown": out / MARKDOWN_FILE, "plot": out / PLOT_FILE}
-    paths["json"].write_text(json.dumps(result.to_dict(), indent=1) + "\n")
+    atomic.write_text(paths["json"], json.dumps(result.to_dict(), indent=1) + "\n")
     plot_substeps(result, paths["plot"])
-    paths["markdown"].write_text(markdown_summary(result, plot=paths["plot"].name))
+    atomic.write_text(paths["markdown"], markdown_summary(result, plot=paths["plot"].name))
     return paths
 
 

@@ -10,6 +10,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from human2locoman import atomic
 from human2locoman.errors import DataError
 from human2locoman.experiment.plan import Method
 from human2locoman.experiment.run import EVAL_DIR, PLAN_FILE, RESULT_FILE, read_stage_log
@@ -199,5 +200,5 @@ def write_report(out: Path) -> Path:
     plot_validation(rows, out / CURVES_FILE, out / BEST_FILE)
     videos = sorted(str(p.relative_to(out)) for p in (out / EVAL_DIR).glob("videos/*.mp4"))
     report = out / REPORT_FILE
-    report.write_text(markdown(setup, rows, videos, stage_seconds(out)))
+    atomic.write_text(report, markdown(setup, rows, videos, stage_seconds(out)))
     return report

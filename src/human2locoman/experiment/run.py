@@ -25,6 +25,7 @@ from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from human2locoman import atomic
 from human2locoman.errors import ConfigError, DataError
 from human2locoman.experiment.plan import ExperimentPlan, Method, check_mode
 
@@ -122,7 +123,7 @@ def run_experiment(experiment: Experiment) -> Path:
     plan, out = experiment.plan, experiment.out
     out.mkdir(parents=True, exist_ok=True)
     _check_plan(experiment)
-    (out / PLAN_FILE).write_text(json.dumps(experiment.to_dict(), indent=1) + "\n")
+    atomic.write_text(out / PLAN_FILE, json.dumps(experiment.to_dict(), indent=1) + "\n")
     pretrained_models = sorted({m.model for m in plan.methods if m.pretrained})
     runs = [(m, n) for n in plan.robot_sets for m in plan.methods]
     stages = StageLog(out, total=int(plan.needs_human) + 1 + len(pretrained_models) + len(runs) + 2)
@@ -295,7 +296,7 @@ def _train(experiment: Experiment, model: str, stage: str, data: Path, run_dir: 
         "val_losses": {str(k): v for k, v in sorted(result.val_losses.items())},
         "best_val_loss": result.best_val_loss,
     }
-    (run_dir / RESULT_FILE).write_text(json.dumps(summary, indent=1) + "\n")
+    atomic.write_text(run_dir / RESULT_FILE, json.dumps(summary, indent=1) + "\n")
 
 
 def best_checkpoint(run_dir: Path) -> Path:
