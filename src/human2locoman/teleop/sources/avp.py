@@ -29,14 +29,13 @@ from google.protobuf import descriptor_pb2, descriptor_pool, message, message_fa
 from human2locoman import geometry
 from human2locoman.errors import ConfigError, MessageError
 from human2locoman.teleop.net import ListenerConfig, MessageGate, MessageStats
-from human2locoman.teleop.sources.base import HandHold, LatestFrame
+from human2locoman.teleop.sources.base import HandHold, LatestFrame, untracked_hand, yup_device_frame
 from human2locoman.teleop.xr import (
     HANDS,
     NUM_LANDMARKS,
     Hand,
     XRFrame,
     is_tracked_pose,
-    yup_points_to_zup,
     yup_pose_to_zup,
     zup_points_to_yup,
     zup_pose_to_yup,
@@ -117,26 +116,11 @@ def _device_frame(
     head = yup_pose_to_zup(head_yup)
     if not is_tracked_pose(head):
         raise MessageError("vision pro: head is not a rigid transform")
-    wrists, landmarks, tracked = {}, {}, {}
-    for hand in HANDS:
-        wrist_yup, local = hands_yup[hand]
+    hands_world = {}
+    for hand, (wrist_yup, local) in hands_yup.items():
         with np.errstate(invalid="ignore"):
-            points = yup_points_to_zup(geometry.transform_points(wrist_yup, local))
-        wrists[hand], landmarks[hand], tracked[hand] = hold.update(hand, yup_pose_to_zup(wrist_yup), points)
-    return XRFrame(
-        time=time,
-        head=head,
-        right_wrist=wrists["right"],
-        left_wrist=wrists["left"],
-        right_landmarks=landmarks["right"],
-        left_landmarks=landmarks["left"],
-        right_tracked=tracked["right"],
-        left_tracked=tracked["left"],
-    )
-
-
-def _untracked_hand() -> tuple[np.ndarray, np.ndarray]:
-    return np.zeros((4, 4)), np.zeros((NUM_LANDMARKS, 3))
+            hands_world[hand] = wrist_yup, geometry.transform_points(wrist_yup, local)
+    return yup_device_frame(time, head, hands_world, hold)
 
 
 def _read_hand(update: Any, hand: Hand) -> tuple[np.ndarray, np.ndarray]:
@@ -144,7 +128,7 @@ def _read_hand(update: Any, hand: Hand) -> tuple[np.ndarray, np.ndarray]:
     msg = getattr(update, _HAND_FIELDS[hand])
     joints = msg.skeleton.jointMatrices
     if len(joints) == 0:
-        return _untracked_hand()
+        return untracked_hand()
     if len(joints) < NUM_LANDMARKS:
         raise MessageError(f"vision pro: {hand} hand has {len(joints)} joints, expected {NUM_LANDMARKS} or more")
     local = np.array([[j.m03, j.m13, j.m23] for j in joints[:NUM_LANDMARKS]], dtype=np.float64)

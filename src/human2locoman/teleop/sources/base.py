@@ -3,11 +3,20 @@
 from __future__ import annotations
 
 import threading
+from collections.abc import Mapping
 from typing import Protocol
 
 import numpy as np
 
-from human2locoman.teleop.xr import HANDS, Hand, XRFrame, is_tracked_pose
+from human2locoman.teleop.xr import (
+    HANDS,
+    NUM_LANDMARKS,
+    Hand,
+    XRFrame,
+    is_tracked_pose,
+    yup_points_to_zup,
+    yup_pose_to_zup,
+)
 
 
 class XRSource(Protocol):
@@ -54,3 +63,31 @@ class HandHold:
             self._wrist[hand] = np.array(wrist, dtype=np.float64)
             self._landmarks[hand] = np.array(landmarks, dtype=np.float64)
         return self._wrist[hand], self._landmarks[hand], tracked
+
+
+def untracked_hand() -> tuple[np.ndarray, np.ndarray]:
+    """What stands for a hand a message lacks: a zero wrist ``(4, 4)`` and landmarks ``(25, 3)`` (never tracked)."""
+    return np.zeros((4, 4)), np.zeros((NUM_LANDMARKS, 3))
+
+
+def yup_device_frame(
+    time: float, head: np.ndarray, hands_yup: Mapping[Hand, tuple[np.ndarray, np.ndarray]], hold: HandHold
+) -> XRFrame:
+    """The frame of one message of a Y-up device: ``head (4, 4)`` (already Z-up); per hand its wrist ``(4, 4)``
+    and world landmark positions ``(25, 3)``, Y-up, converted here; ``hold`` keeps a degenerate hand's last pose."""
+    wrists, landmarks, tracked = {}, {}, {}
+    for hand in HANDS:
+        wrist_yup, points_yup = hands_yup[hand]
+        with np.errstate(invalid="ignore"):
+            wrist, points = yup_pose_to_zup(wrist_yup), yup_points_to_zup(points_yup)
+        wrists[hand], landmarks[hand], tracked[hand] = hold.update(hand, wrist, points)
+    return XRFrame(
+        time=time,
+        head=head,
+        right_wrist=wrists["right"],
+        left_wrist=wrists["left"],
+        right_landmarks=landmarks["right"],
+        left_landmarks=landmarks["left"],
+        right_tracked=tracked["right"],
+        left_tracked=tracked["left"],
+    )

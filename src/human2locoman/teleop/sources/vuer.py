@@ -26,14 +26,13 @@ import zmq
 from human2locoman.data.episode import encode_jpeg
 from human2locoman.errors import ConfigError, MessageError
 from human2locoman.teleop.net import ListenerConfig, MessageGate, MessageStats
-from human2locoman.teleop.sources.base import HandHold, LatestFrame
+from human2locoman.teleop.sources.base import HandHold, LatestFrame, untracked_hand, yup_device_frame
 from human2locoman.teleop.xr import (
     HANDS,
     NUM_LANDMARKS,
     Hand,
     XRFrame,
     is_tracked_pose,
-    yup_points_to_zup,
     yup_pose_to_zup,
 )
 
@@ -105,27 +104,8 @@ class VuerParser:
         self._head = head
         if head is None or all(raw is None for raw in hands.values()):
             return None
-        wrists, landmarks, tracked = {}, {}, {}
-        for hand in HANDS:
-            raw = hands[hand]
-            if raw is None:
-                wrists[hand], landmarks[hand], _ = self._hands.update(hand, np.zeros((4, 4)), np.zeros((25, 3)))
-                tracked[hand] = False
-                continue
-            wrist_yup, points_yup = raw
-            with np.errstate(invalid="ignore"):
-                wrist, points = yup_pose_to_zup(wrist_yup), yup_points_to_zup(points_yup)
-            wrists[hand], landmarks[hand], tracked[hand] = self._hands.update(hand, wrist, points)
-        return XRFrame(
-            time=stamp,
-            head=head,
-            right_wrist=wrists["right"],
-            left_wrist=wrists["left"],
-            right_landmarks=landmarks["right"],
-            left_landmarks=landmarks["left"],
-            right_tracked=tracked["right"],
-            left_tracked=tracked["left"],
-        )
+        present = {hand: untracked_hand() if raw is None else raw for hand, raw in hands.items()}
+        return yup_device_frame(stamp, head, present, self._hands)
 
 
 class VuerSource:
@@ -177,15 +157,7 @@ class VuerListener:
         self._socket: zmq.Socket[bytes] = zmq.Context.instance().socket(zmq.PULL)
         self._socket.setsockopt(zmq.LINGER, 0)
         self._socket.setsockopt(zmq.MAXMSGSIZE, 4 * config.max_message_bytes)
-        try:
-            if config.port == 0:
-                self.port: int = self._socket.bind_to_random_port(f"tcp://{config.host}")
-            else:
-                self._socket.bind(f"tcp://{config.host}:{config.port}")
-                self.port = config.port
-        except zmq.ZMQError as exc:
-            self._socket.close()
-            raise ConfigError(f"vuer listener: cannot bind {config.host}:{config.port} ({exc})") from None
+        self.port = _bind(self._socket, config, "vuer listener")
         self._closed = threading.Event()
         self._thread = threading.Thread(target=self._run, name="vuer-listener", daemon=True)
         self._thread.start()
@@ -230,18 +202,23 @@ class ViewPublisher:
         self._socket: zmq.Socket[bytes] = zmq.Context.instance().socket(zmq.PUB)
         self._socket.setsockopt(zmq.LINGER, 0)
         self._socket.setsockopt(zmq.SNDHWM, 2)
-        try:
-            if config.port == 0:
-                self.port: int = self._socket.bind_to_random_port(f"tcp://{config.host}")
-            else:
-                self._socket.bind(f"tcp://{config.host}:{config.port}")
-                self.port = config.port
-        except zmq.ZMQError as exc:
-            self._socket.close()
-            raise ConfigError(f"view publisher: cannot bind {config.host}:{config.port} ({exc})") from None
+        self.port = _bind(self._socket, config, "view publisher")
 
     def __call__(self, image: np.ndarray) -> None:
         self._socket.send(encode_jpeg(np.ascontiguousarray(image), self.jpeg_quality).tobytes(), zmq.NOBLOCK)
 
     def close(self) -> None:
         self._socket.close()
+
+
+def _bind(socket: zmq.Socket[bytes], config: ListenerConfig, what: str) -> int:
+    """Bind ``socket`` to ``config``'s host and port (0: a free one); returns the port. On failure the socket
+    is closed and :class:`ConfigError` names ``what``."""
+    try:
+        if config.port == 0:
+            return socket.bind_to_random_port(f"tcp://{config.host}")
+        socket.bind(f"tcp://{config.host}:{config.port}")
+        return config.port
+    except zmq.ZMQError as exc:
+        socket.close()
+        raise ConfigError(f"{what}: cannot bind {config.host}:{config.port} ({exc})") from None
