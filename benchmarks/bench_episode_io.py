@@ -21,6 +21,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
+from _common import cpu_name
 
 from human2locoman.data.episode import EpisodeFile, read_episode, write_episode
 from human2locoman.data.synthetic import make_episode
@@ -46,16 +47,6 @@ def random_reads(path: Path, length: int) -> None:
         for t in order:
             ef.image("main", int(t))
             ef.image("wrist", int(t))
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

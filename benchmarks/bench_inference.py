@@ -31,9 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
+from _common import identity_statistics
 
-from human2locoman.data import representation
-from human2locoman.data.statistics import ModalityStats, Statistics
 from human2locoman.embodiments import default_registry
 from human2locoman.policy.base import Policy
 from human2locoman.policy.inference import InferencePolicy, Observation
@@ -54,16 +53,6 @@ class Variant:
     path: str
     precision: str
     call: Callable[[], object]
-
-
-def identity_statistics() -> Statistics:
-    embodiment = default_registry()[EMBODIMENT]
-    stats = {}
-    for kind, layouts in (("obs", embodiment.modalities.proprio), ("action", embodiment.modalities.actions)):
-        for layout in layouts:
-            dim = representation.learning_dim(layout)
-            stats[f"{kind}.{layout.name}"] = ModalityStats(np.zeros(dim, np.float32), np.ones(dim, np.float32), 1)
-    return Statistics({EMBODIMENT: stats}, std_floor=1e-2)
 
 
 def observation(rng: np.random.Generator, sizes: dict[str, tuple[int, int]]) -> dict[str, dict[str, np.ndarray]]:
@@ -89,7 +78,7 @@ def eager_chunk(runner: InferencePolicy, policy: Policy, obs: Observation, bf16:
 
 def variants(rng: np.random.Generator, size_names: list[str]) -> list[Variant]:
     embodiment = default_registry()[EMBODIMENT]
-    stats = identity_statistics()
+    stats = identity_statistics(EMBODIMENT)
     raw = observation(rng, RAW)
     out = []
     for size in size_names:

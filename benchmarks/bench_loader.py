@@ -21,6 +21,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 import torch
+from _common import cpu_name
 from torch.utils.data import DataLoader
 
 from human2locoman.data.dataset import DataConfig
@@ -47,16 +48,6 @@ def samples_per_second(loader: DataLoader, batches: int, clock: Callable[[], flo
         batch = next(iterator)
         count += sum(len(tensors["frame"]) for tensors in batch.values())
     return count / (clock() - start)
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

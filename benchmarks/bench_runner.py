@@ -22,9 +22,8 @@ import sys
 
 import numpy as np
 import torch
+from _common import identity_statistics
 
-from human2locoman.data import representation
-from human2locoman.data.statistics import ModalityStats, Statistics
 from human2locoman.deploy.policy_process import ProcessPolicy
 from human2locoman.deploy.runner import ChunkPolicy, PolicyRunner, RunnerConfig
 from human2locoman.embodiments import default_registry
@@ -57,16 +56,6 @@ class ConstantChunk:
         return self.chunk
 
 
-def identity_statistics() -> Statistics:
-    embodiment = default_registry()[EMBODIMENT]
-    stats = {}
-    for kind, layouts in (("obs", embodiment.modalities.proprio), ("action", embodiment.modalities.actions)):
-        for layout in layouts:
-            dim = representation.learning_dim(layout)
-            stats[f"{kind}.{layout.name}"] = ModalityStats(np.zeros(dim, np.float32), np.ones(dim, np.float32), 1)
-    return Statistics({EMBODIMENT: stats}, std_floor=1e-2)
-
-
 def quick_inference(threads: int) -> InferencePolicy:
     """The policy process's factory."""
     torch.set_num_threads(threads)
@@ -85,7 +74,7 @@ def quick_mxt() -> tuple[InferencePolicy, int]:
         image_sizes=sizes,
         chunk_size=chunk,
     )
-    return InferencePolicy(policy, identity_statistics(), EMBODIMENT, sizes), chunk
+    return InferencePolicy(policy, identity_statistics(EMBODIMENT), EMBODIMENT, sizes), chunk
 
 
 def one_run(policies: dict[str, ChunkPolicy], chunk: int, variant: str, seconds: float) -> dict[str, float]:
