@@ -4,29 +4,16 @@ from __future__ import annotations
 
 import os
 
-import mujoco
 import numpy as np
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from human2locoman import geometry
 from human2locoman.errors import ConfigError
-from human2locoman.sim.env import EnvConfig, H2LEnv
 from human2locoman.sim.scene import object_body_name
 from human2locoman.tasks.base import grasp_point
 from human2locoman.tasks.pouring import Pouring
 from human2locoman.tasks.registry import load_config, make_task
-
-
-def teleport(env: H2LEnv, name: str, position: np.ndarray, rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
-    """Put free object ``name`` at world ``position (3,)``, ``rpy``, at rest."""
-    joint = env.model.joint(f"{object_body_name(name)}/free")
-    address, dof = env.model.jnt_qposadr[joint.id], env.model.jnt_dofadr[joint.id]
-    env.data.qpos[address : address + 3] = position
-    env.data.qpos[address + 3 : address + 7] = geometry.rpy_to_quat(rpy)
-    env.data.qvel[dof : dof + 6] = 0.0
-    mujoco.mj_forward(env.model, env.data)
 
 
 def inside(task: Pouring, plan, cup) -> np.ndarray:  # type: ignore[no-untyped-def]
@@ -55,10 +42,9 @@ def test_every_seed_places_two_cups_apart_with_the_ball_in_the_source(body: str)
         assert all(np.array_equal(again.object_poses[k], v) for k, v in plan.object_poses.items())
 
 
-def test_object_sets_and_config_errors() -> None:
-    robot, human, ood = (make_task("pouring", "human", "bimanual", object_set=s) for s in ("robot", "human", "ood"))
-    names = [{i.name for i in t.items} for t in (robot, human, ood)]  # type: ignore[attr-defined]
-    assert names[0] < names[1] and not names[2] & names[1]
+def test_object_sets_and_config_errors(set_names) -> None:  # type: ignore[no-untyped-def]
+    robot, human, ood = set_names("pouring", "bimanual")
+    assert robot < human and not ood & human
     with pytest.raises(ConfigError, match="bimanual"):
         make_task("pouring", "human", "unimanual-right")
     config = load_config("pouring")
@@ -79,10 +65,9 @@ def test_object_sets_and_config_errors() -> None:
 
 
 @pytest.mark.parametrize("body", ["human", "locoman"])
-def test_detector_scores_a_teleported_pour_and_not_a_spill(body: str) -> None:
-    task = make_task("pouring", body, "bimanual")
+def test_detector_scores_a_teleported_pour_and_not_a_spill(scenes, teleport, body: str) -> None:  # type: ignore[no-untyped-def]
+    task, env = scenes("pouring", body, "bimanual")
     assert isinstance(task, Pouring)
-    env = H2LEnv(EnvConfig.quick(body, "bimanual", objects=task.objects()), render_mode=None)
     plan = task.sample_episode(11)
     ball, source, receiver = (plan.targets[k] for k in ("ball", "source", "receiver"))
     env.reset(seed=0, options={"object_poses": plan.object_poses})
@@ -137,7 +122,6 @@ def test_detector_scores_a_teleported_pour_and_not_a_spill(body: str) -> None:
     )
     tipped.update(*task.conditions(env, plan))
     assert tipped.result().done.tolist() == [True, True, False] and tipped.result().score == 2
-    env.close()
 
 
 def test_the_cavity_is_the_inside_of_the_hollow_cup() -> None:

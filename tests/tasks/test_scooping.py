@@ -5,32 +5,18 @@ from __future__ import annotations
 import itertools
 import os
 
-import mujoco
 import numpy as np
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from human2locoman import geometry
 from human2locoman.errors import ConfigError
-from human2locoman.sim.env import EnvConfig, H2LEnv
-from human2locoman.sim.scene import object_body_name
 from human2locoman.tasks.base import grasp_point
 from human2locoman.tasks.registry import load_config, make_task
 from human2locoman.tasks.scooping import Scooping, blade
 from human2locoman.tasks.shoe_rack import footprint_extents
 
 CASES = list(itertools.product(("human", "locoman"), ("unimanual-right", "unimanual-left")))
-
-
-def teleport(env: H2LEnv, name: str, position: np.ndarray, rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
-    """Put free object ``name`` at world ``position (3,)``, ``rpy``, at rest."""
-    joint = env.model.joint(f"{object_body_name(name)}/free")
-    address, dof = env.model.jnt_qposadr[joint.id], env.model.jnt_dofadr[joint.id]
-    env.data.qpos[address : address + 3] = position
-    env.data.qpos[address + 3 : address + 7] = geometry.rpy_to_quat(rpy)
-    env.data.qvel[dof : dof + 6] = 0.0
-    mujoco.mj_forward(env.model, env.data)
 
 
 def apart(center: np.ndarray, extents: np.ndarray, basket) -> bool:  # type: ignore[no-untyped-def]
@@ -62,12 +48,9 @@ def test_every_seed_rests_the_shovel_in_its_area_and_the_clump_in_the_litter_box
         assert task.bin.center == (right.bin.center[0], -right.bin.center[1])  # type: ignore[attr-defined]
 
 
-def test_object_sets_and_config_errors() -> None:
-    robot, human, ood = (
-        make_task("scooping", "human", "unimanual-right", object_set=s) for s in ("robot", "human", "ood")
-    )
-    names = [{i.name for i in t.items} for t in (robot, human, ood)]  # type: ignore[attr-defined]
-    assert names[0] < names[1] and not names[2] & names[1]
+def test_object_sets_and_config_errors(set_names) -> None:  # type: ignore[no-untyped-def]
+    robot, human, ood = set_names("scooping", "unimanual-right")
+    assert robot < human and not ood & human
     with pytest.raises(ConfigError, match="unimanual"):
         make_task("scooping", "human", "bimanual")
     config = load_config("scooping")
@@ -83,10 +66,9 @@ def test_object_sets_and_config_errors() -> None:
 
 
 @pytest.mark.parametrize(("body", "mode"), [("human", "unimanual-right"), ("locoman", "unimanual-left")])
-def test_detector_scores_a_teleported_scoop_and_not_a_miss(body: str, mode: str) -> None:
-    task = make_task("scooping", body, mode)
+def test_detector_scores_a_teleported_scoop_and_not_a_miss(scenes, teleport, body: str, mode: str) -> None:  # type: ignore[no-untyped-def]
+    task, env = scenes("scooping", body, mode)
     assert isinstance(task, Scooping)
-    env = H2LEnv(EnvConfig.quick(body, mode, objects=task.objects()), render_mode=None)
     plan = task.sample_episode(4)
     shovel, clump = plan.targets["shovel"], plan.targets["litter"]
     env.reset(seed=0, options={"object_poses": plan.object_poses})
@@ -131,4 +113,3 @@ def test_detector_scores_a_teleported_scoop_and_not_a_miss(body: str, mode: str)
     not_over = task.monitor()
     scoop_and_tilt(not_over, plan.object_poses[shovel.name][:3] + np.array([0.0, 0.0, 0.1]))
     assert not_over.result().score == 2 and "tilt" in not_over.result().explanation
-    env.close()

@@ -4,6 +4,7 @@ human's teleoperation path (eq. 3)."""
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,64 +13,21 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from human2locoman import geometry
 from human2locoman.errors import ConfigError
-from human2locoman.sim.env import EnvConfig, H2LEnv
-from human2locoman.tasks.base import TaskResult
-from human2locoman.tasks.operators import make_operator
 from human2locoman.tasks.operators.motion import HandPath
-from human2locoman.tasks.operators.scooping import ToolRig, handle_grasp
+from human2locoman.tasks.operators.scooping import HUMAN_SCOOP, ToolRig, handle_grasp
 from human2locoman.tasks.registry import make_task
 from human2locoman.tasks.scooping import Scooping
-from human2locoman.teleop.mapping import HumanMapper
-from human2locoman.teleop.robots import EnvRobot
-from human2locoman.teleop.xr import UnifiedFrame
-
-
-@pytest.fixture(scope="module")
-def scenes():  # type: ignore[no-untyped-def]
-    """Human scooping tasks and image-less envs by mode, closed after the module."""
-    made: dict[str, tuple[Scooping, H2LEnv]] = {}
-
-    def get(mode: str) -> tuple[Scooping, H2LEnv]:
-        if mode not in made:
-            task = make_task("scooping", "human", mode)
-            assert isinstance(task, Scooping)
-            made[mode] = task, H2LEnv(EnvConfig.quick("human", mode, objects=task.objects()), render_mode=None)
-        return made[mode]
-
-    yield get
-    for _, env in made.values():
-        env.close()
-
-
-def demonstrate(task: Scooping, env: H2LEnv, seed: int) -> TaskResult:
-    """One demonstration as ``h2l collect scripted`` runs it (XR frame -> unified frame -> eq. 3 -> env)."""
-    plan = task.sample_episode(seed)
-    robot = EnvRobot(env, plan.object_poses)
-    robot.reset(seed)
-    operator = make_operator(task, plan, env)
-    mapper = HumanMapper()
-    first = operator.frame(0.0)
-    unified = UnifiedFrame.from_head(first.head)
-    mapper.reset(robot.default_command(), unified.apply(first))
-    monitor = task.monitor()
-    for k in range(int(np.ceil(operator.duration_s * env.config.fps))):
-        robot.step(mapper(unified.apply(operator.frame(k / env.config.fps))), images=False)
-        monitor.update(*task.conditions(env, plan))
-    return monitor.result()
 
 
 @pytest.mark.parametrize(("mode", "seed"), [("unimanual-right", 1), ("unimanual-left", 203)])
-def test_operator_grasps_scoops_dumps_and_puts_the_shovel_back(scenes, mode: str, seed: int) -> None:  # type: ignore[no-untyped-def]
-    task, env = scenes(mode)
-    result = demonstrate(task, env, seed)
-    assert result.success and result.score == len(task.substeps) + 1, result.explanation
-    flags = result.flags.astype(int)
-    assert np.all(np.diff(flags, axis=0) >= 0) and np.all(np.diff(flags.argmax(axis=0)) > 0)  # one after the other
-    assert np.array_equal(demonstrate(task, env, seed).flags, result.flags)  # the same seed, the same episode
+def test_operator_grasps_scoops_dumps_and_puts_the_shovel_back(scenes, demonstrate_fully, mode: str, seed: int) -> None:  # type: ignore[no-untyped-def]
+    task, env = scenes("scooping", "human", mode)
+    demonstration = demonstrate_fully(task, env, seed)
+    assert isinstance(demonstration.operator.rig, ToolRig)
 
 
 def test_tool_rig_turns_the_hand_about_the_grasp_point(scenes) -> None:  # type: ignore[no-untyped-def]
-    _, env = scenes("unimanual-right")
+    _, env = scenes("scooping", "human", "unimanual-right")
     env.reset(seed=0)
     turns = HandPath().add(0.0, np.zeros(3), False).hold(2.0).add(1.0, np.array([0.5, 0.0, 0.0]), False)
     rig = ToolRig(env, {"right": (1.57, 0.028)}, np.array([1.0, 0.0, 0.0]), turns)
@@ -88,3 +46,12 @@ def test_the_grasp_needs_a_handled_shovel() -> None:
     plain = bare.shovels[0].__class__(name="plank", shape="box", size=(0.08, 0.03, 0.005))
     with pytest.raises(ConfigError, match="plank"):
         handle_grasp(plain)
+
+
+def test_a_scoop_motion_rejects_a_negative_clearance_a_back_off_short_of_the_gap_and_reversed_ranges() -> None:
+    with pytest.raises(ConfigError, match="clearances"):
+        replace(HUMAN_SCOOP, rim_clearance_m=0.0)
+    with pytest.raises(ConfigError, match="back_off_m"):
+        replace(HUMAN_SCOOP, wall_gap_m=0.01, back_off_m=0.005)
+    with pytest.raises(ConfigError, match="range"):
+        replace(HUMAN_SCOOP, dump_roll=(HUMAN_SCOOP.dump_roll[1], HUMAN_SCOOP.dump_roll[0] - 0.1))

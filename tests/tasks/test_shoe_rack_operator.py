@@ -10,15 +10,8 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from human2locoman.sim.env import EnvConfig, H2LEnv
-from human2locoman.tasks.base import TaskResult
 from human2locoman.tasks.collect import CollectConfig, Demonstrator
-from human2locoman.tasks.operators import make_operator
-from human2locoman.tasks.operators.shoe_rack import LeaningRig, PokingOperator
-from human2locoman.tasks.registry import make_task
-from human2locoman.teleop.mapping import RobotMapper
-from human2locoman.teleop.robots import EnvRobot
-from human2locoman.teleop.xr import UnifiedFrame
+from human2locoman.tasks.operators.shoe_rack import LeaningRig
 
 
 @pytest.fixture
@@ -43,31 +36,10 @@ def test_bimanual_operator_taps_the_shoe_into_line_and_replays(demonstrator) -> 
     assert again.steps == outcomes[0].steps and np.array_equal(again.result.flags, outcomes[0].result.flags)
 
 
-def robot_demonstration(mode: str, seed: int) -> tuple[TaskResult, PokingOperator, np.ndarray]:
-    """One LocoMan demonstration as ``h2l collect scripted`` runs it (XR frame -> unified frame -> eq. 1 ->
-    EnvRobot), without images; its result, operator and ``(T, 6)`` accepted torso commands."""
-    task = make_task("shoe_rack", "locoman", mode)
-    env = H2LEnv(EnvConfig.quick("locoman", mode, objects=task.objects()), render_mode=None)
-    plan = task.sample_episode(seed)
-    robot = EnvRobot(env, plan.object_poses)
-    robot.reset(seed)
-    operator = make_operator(task, plan, env)
-    mapper = RobotMapper(mode)  # type: ignore[arg-type]
-    first = operator.frame(0.0)
-    unified = UnifiedFrame.from_head(first.head)
-    mapper.reset(robot.default_command(), unified.apply(first))
-    monitor, torso = task.monitor(), []
-    for k in range(int(np.ceil(operator.duration_s * env.config.fps))):
-        robot.step(mapper(unified.apply(operator.frame(k / env.config.fps))), images=False)
-        torso.append(robot.accepted_command()[:6])
-        monitor.update(*task.conditions(env, plan))
-    env.close()
-    return monitor.result(), operator, np.array(torso)
-
-
 @pytest.mark.parametrize(("mode", "seed"), [("unimanual-right", 3), ("unimanual-left", 7)])
-def test_robot_operator_pushes_taps_and_moves_to_the_lower_level(mode: str, seed: int) -> None:
-    result, operator, torso = robot_demonstration(mode, seed)
+def test_robot_operator_pushes_taps_and_moves_to_the_lower_level(scenes, demonstrate, mode: str, seed: int) -> None:  # type: ignore[no-untyped-def]
+    demonstration = demonstrate(*scenes("shoe_rack", "locoman", mode), seed)
+    result, operator, torso = demonstration.result, demonstration.operator, demonstration.commands[:, :6]
     assert result.success and result.score == 5, result.explanation
     assert isinstance(operator.rig, LeaningRig) and not operator.jobs
     inward = 1.0 if mode == "unimanual-right" else -1.0
@@ -76,7 +48,8 @@ def test_robot_operator_pushes_taps_and_moves_to_the_lower_level(mode: str, seed
     assert np.all(np.diff(flags, axis=0) >= 0) and flags[:, 0].argmax() < flags[:, 2].argmax() < flags[:, 3].argmax()
 
 
-def test_robot_bimanual_operator_taps_the_shoe_into_line_with_its_pair() -> None:
-    result, operator, torso = robot_demonstration("bimanual", 2)
+def test_robot_bimanual_operator_taps_the_shoe_into_line_with_its_pair(scenes, demonstrate) -> None:  # type: ignore[no-untyped-def]
+    demonstration = demonstrate(*scenes("shoe_rack", "locoman", "bimanual"), 2)
+    result, operator, torso = demonstration.result, demonstration.operator, demonstration.commands[:, :6]
     assert result.success and result.score == 3, result.explanation
     assert not operator.jobs and np.allclose(torso, torso[0])  # sitting, the torso holds its reset pose
