@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import os
 import platform
+import statistics
+import sys
+import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +15,7 @@ import numpy as np
 from human2locoman.data import representation
 from human2locoman.data.statistics import ModalityStats, Statistics
 from human2locoman.embodiments import default_registry
+from human2locoman.tasks.collect import Demonstrator
 
 
 def cpu_name() -> str:
@@ -32,3 +38,45 @@ def identity_statistics(embodiment_name: str) -> Statistics:
             dim = representation.learning_dim(layout)
             stats[f"{kind}.{layout.name}"] = ModalityStats(np.zeros(dim, np.float32), np.ones(dim, np.float32), 1)
     return Statistics({embodiment_name: stats}, std_floor=1e-2)
+
+
+RATES_TABLE = ("| mode | demonstration frames/s | idle env frames/s | successes |", "|---|---|---|---|")
+"""The header of a demonstration benchmark's table (bench_shoe_rack.py, bench_scooping.py)."""
+
+
+def machine() -> str:
+    """The CPU, core count and Python version, for a section's ``Machine:`` line."""
+    return f"{cpu_name()}, {os.cpu_count()} cores (shared), Python {sys.version.split()[0]}"
+
+
+@dataclass(frozen=True)
+class DemonstrationRates:
+    """Frames per second of each run's demonstration and of the idle env, and how many demonstrations succeeded."""
+
+    demonstration: list[float]
+    idle: list[float]
+    successes: int
+
+    def row(self, mode: str, successes: str) -> str:
+        """The :data:`RATES_TABLE` row of ``mode``: the median rates and ``successes`` as given."""
+        demonstration, idle = statistics.median(self.demonstration), statistics.median(self.idle)
+        return f"| {mode} | {demonstration:.0f} | {idle:.0f} | {successes} |"
+
+
+def demonstration_rates(demonstrator: Demonstrator, runs: int) -> DemonstrationRates:
+    """Time ``runs`` demonstrations of ``demonstrator`` (seeds 0, 1, ..., images rendered) and,
+    after each, its env stepped as many frames with the reset command (no operator, no mapping)."""
+    demonstration, idle, successes = [], [], 0
+    for seed in range(runs):
+        start = time.perf_counter()
+        outcome = demonstrator.run(seed)
+        demonstration.append(outcome.steps / (time.perf_counter() - start))
+        successes += outcome.result.success
+        env = demonstrator.env
+        env.reset(seed=seed)
+        command = env.default_command()
+        start = time.perf_counter()
+        for _ in range(outcome.steps):
+            env.step(command)
+        idle.append(outcome.steps / (time.perf_counter() - start))
+    return DemonstrationRates(demonstration, idle, successes)

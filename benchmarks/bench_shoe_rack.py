@@ -12,10 +12,9 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import platform
-import statistics
 import sys
-import time
+
+from _common import RATES_TABLE, demonstration_rates, machine
 
 from human2locoman.tasks.collect import CollectConfig, Demonstrator
 
@@ -27,30 +26,16 @@ def main() -> None:
     lines = [
         "## Shoe rack demonstrations",
         "",
-        f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores (shared), Python "
-        f"{sys.version.split()[0]}. Command: `.venv/bin/python benchmarks/bench_shoe_rack.py --runs {args.runs}`.",
+        f"Machine: {machine()}. Command: `.venv/bin/python benchmarks/bench_shoe_rack.py --runs {args.runs}`.",
         "Median of runs (one episode per run, seeds 0, 1, ...), human, quick resolution, 30 Hz, images rendered.",
         "",
-        "| mode | demonstration frames/s | idle env frames/s | successes |",
-        "|---|---|---|---|",
+        *RATES_TABLE,
     ]
     for mode in ("bimanual", "unimanual-right"):
         demonstrator = Demonstrator(CollectConfig(task="shoe_rack", body="human", mode=mode, progress=False))
-        demo, idle, wins = [], [], 0
-        for seed in range(args.runs):
-            start = time.perf_counter()
-            outcome = demonstrator.run(seed)
-            demo.append(outcome.steps / (time.perf_counter() - start))
-            wins += outcome.result.success
-            env = demonstrator.env
-            env.reset(seed=seed)
-            command = env.default_command()
-            start = time.perf_counter()
-            for _ in range(outcome.steps):
-                env.step(command)
-            idle.append(outcome.steps / (time.perf_counter() - start))
+        rates = demonstration_rates(demonstrator, args.runs)
         demonstrator.close()
-        lines.append(f"| {mode} | {statistics.median(demo):.0f} | {statistics.median(idle):.0f} | {wins}/{args.runs} |")
+        lines.append(rates.row(mode, f"{rates.successes}/{args.runs}"))
     sys.stdout.write("\n".join(lines) + "\n")
 
 
