@@ -25,6 +25,56 @@ from human2locoman.policy.registry import register_policy
 SlotKind = Literal["image", "proprio"]
 
 
+def build_trunk(c: MXTConfig, num_inputs: int, num_outputs: int) -> EncoderDecoderTrunk:
+    """MXT's trunk, ``(B, num_inputs, C)`` -> ``(B, num_outputs, C)``, as ``c`` sizes it (MXT-Agg's too)."""
+    return EncoderDecoderTrunk(
+        num_inputs=num_inputs,
+        num_outputs=num_outputs,
+        dim=c.hidden_dim,
+        heads=c.trunk_heads,
+        feedforward=c.trunk_feedforward_dim,
+        encoder_layers=c.trunk_encoder_layers,
+        decoder_layers=c.trunk_decoder_layers,
+        dropout=c.trunk_dropout,
+    )
+
+
+def build_image_tokenizer(c: MXTConfig, views: int, num_tokens: int) -> ImageTokenizer:
+    """``views`` camera views -> ``(B, num_tokens, C)``, with ``c``'s backbone and cross-attention."""
+    return ImageTokenizer(
+        views,
+        num_tokens,
+        c.hidden_dim,
+        c.tokenizer_heads,
+        c.tokenizer_head_dim,
+        c.tokenizer_dropout,
+        c.backbone_norm,
+        c.pretrained_backbone,
+        c.channels_last,
+    )
+
+
+def build_proprio_tokenizer(c: MXTConfig, in_dim: int, num_tokens: int) -> ProprioTokenizer:
+    """A proprio vector ``(B, in_dim)`` -> ``(B, num_tokens, C)``, with ``c``'s MLP and cross-attention."""
+    return ProprioTokenizer(
+        in_dim,
+        c.proprio_mlp_widths,
+        c.proprio_feature_tokens,
+        num_tokens,
+        c.hidden_dim,
+        c.tokenizer_heads,
+        c.tokenizer_head_dim,
+        c.tokenizer_dropout,
+    )
+
+
+def build_detokenizer(c: MXTConfig, chunk_size: int, out_dim: int) -> ChunkHead:
+    """Trunk tokens -> an action chunk ``(B, chunk_size, out_dim)``, with ``c``'s detokenizer attention."""
+    return ChunkHead(
+        chunk_size, c.hidden_dim, out_dim, c.detokenizer_heads, c.detokenizer_head_dim, c.detokenizer_dropout
+    )
+
+
 @register_policy("mxt")
 class MXTPolicy(Policy):
     config_class = MXTConfig
@@ -44,15 +94,8 @@ class MXTPolicy(Policy):
         self.slots = [(kind, name, config.tokens_of(kind, name)) for kind, name in slots]
         self.action_names = [layout.name for layout in self.modalities.actions]
         self.tokenizers = nn.ModuleDict({e.name: self._build_tokenizers(e) for e in embodiments})
-        self.trunk = EncoderDecoderTrunk(
-            num_inputs=sum(n for _, _, n in self.slots),
-            num_outputs=config.detokenizer_tokens * len(self.action_names),
-            dim=config.hidden_dim,
-            heads=config.trunk_heads,
-            feedforward=config.trunk_feedforward_dim,
-            encoder_layers=config.trunk_encoder_layers,
-            decoder_layers=config.trunk_decoder_layers,
-            dropout=config.trunk_dropout,
+        self.trunk = build_trunk(
+            config, sum(n for _, _, n in self.slots), config.detokenizer_tokens * len(self.action_names)
         )
         self.detokenizers = nn.ModuleDict({e.name: self._build_detokenizers(e) for e in embodiments})
         for e in embodiments:
@@ -64,50 +107,22 @@ class MXTPolicy(Policy):
         return embodiment.has_image(name) if kind == "image" else embodiment.proprio_used(name)
 
     def _build_tokenizers(self, embodiment: Embodiment) -> nn.ModuleDict:
-        c = self.config
         proprio_dims = self.learning_dims("proprio")
         modules: dict[str, nn.Module] = {}
         for kind, name, n_tokens in self.slots:
             if not self._slot_present(embodiment, kind, name):
                 continue
             if kind == "image":
-                modules[name] = ImageTokenizer(
-                    1,
-                    n_tokens,
-                    c.hidden_dim,
-                    c.tokenizer_heads,
-                    c.tokenizer_head_dim,
-                    c.tokenizer_dropout,
-                    c.backbone_norm,
-                    c.pretrained_backbone,
-                    c.channels_last,
-                )
+                modules[name] = build_image_tokenizer(self.config, 1, n_tokens)
             else:
-                modules[name] = ProprioTokenizer(
-                    proprio_dims[name],
-                    c.proprio_mlp_widths,
-                    c.proprio_feature_tokens,
-                    n_tokens,
-                    c.hidden_dim,
-                    c.tokenizer_heads,
-                    c.tokenizer_head_dim,
-                    c.tokenizer_dropout,
-                )
+                modules[name] = build_proprio_tokenizer(self.config, proprio_dims[name], n_tokens)
         return nn.ModuleDict(modules)
 
     def _build_detokenizers(self, embodiment: Embodiment) -> nn.ModuleDict:
-        c = self.config
         dims = self.learning_dims("actions")
         return nn.ModuleDict(
             {
-                name: ChunkHead(
-                    self.chunk_size,
-                    c.hidden_dim,
-                    dims[name],
-                    c.detokenizer_heads,
-                    c.detokenizer_head_dim,
-                    c.detokenizer_dropout,
-                )
+                name: build_detokenizer(self.config, self.chunk_size, dims[name])
                 for name in self.used_actions(embodiment.name)
             }
         )

@@ -12,7 +12,12 @@ from torch import Tensor, nn
 
 from human2locoman.embodiments import Embodiment
 from human2locoman.policy.base import Policy
-from human2locoman.policy.layers import ChunkHead, EncoderDecoderTrunk, ImageTokenizer, ProprioTokenizer
+from human2locoman.policy.mxt.model import (
+    build_detokenizer,
+    build_image_tokenizer,
+    build_proprio_tokenizer,
+    build_trunk,
+)
 from human2locoman.policy.mxt_agg.config import MXTAggConfig
 from human2locoman.policy.registry import register_policy
 
@@ -36,53 +41,18 @@ class MXTAggPolicy(Policy):
         self.proprio_tokens = sum(c.tokens_of("proprio", layout.name) for layout in self.modalities.proprio)
         self.action_dims = self.learning_dims("actions")
         self.tokenizers = nn.ModuleDict({e.name: self._build_tokenizers(e) for e in embodiments})
-        self.trunk = EncoderDecoderTrunk(
-            num_inputs=self.image_tokens + self.proprio_tokens,
-            num_outputs=c.detokenizer_tokens * len(self.action_dims),
-            dim=c.hidden_dim,
-            heads=c.trunk_heads,
-            feedforward=c.trunk_feedforward_dim,
-            encoder_layers=c.trunk_encoder_layers,
-            decoder_layers=c.trunk_decoder_layers,
-            dropout=c.trunk_dropout,
+        self.trunk = build_trunk(
+            c, self.image_tokens + self.proprio_tokens, c.detokenizer_tokens * len(self.action_dims)
         )
         self.detokenizers = nn.ModuleDict({e.name: self._build_detokenizers() for e in embodiments})
 
     def _build_tokenizers(self, embodiment: Embodiment) -> nn.ModuleDict:
-        c = self.config
-        image = ImageTokenizer(
-            len(embodiment.images),
-            self.image_tokens,
-            c.hidden_dim,
-            c.tokenizer_heads,
-            c.tokenizer_head_dim,
-            c.tokenizer_dropout,
-            c.backbone_norm,
-            c.pretrained_backbone,
-            c.channels_last,
-        )
-        proprio = ProprioTokenizer(
-            sum(self.learning_dims("proprio").values()),
-            c.proprio_mlp_widths,
-            c.proprio_feature_tokens,
-            self.proprio_tokens,
-            c.hidden_dim,
-            c.tokenizer_heads,
-            c.tokenizer_head_dim,
-            c.tokenizer_dropout,
-        )
+        image = build_image_tokenizer(self.config, len(embodiment.images), self.image_tokens)
+        proprio = build_proprio_tokenizer(self.config, sum(self.learning_dims("proprio").values()), self.proprio_tokens)
         return nn.ModuleDict({"image": image, "proprio": proprio})
 
     def _build_detokenizers(self) -> nn.ModuleDict:
-        c = self.config
-        head = ChunkHead(
-            self.chunk_size,
-            c.hidden_dim,
-            sum(self.action_dims.values()),
-            c.detokenizer_heads,
-            c.detokenizer_head_dim,
-            c.detokenizer_dropout,
-        )
+        head = build_detokenizer(self.config, self.chunk_size, sum(self.action_dims.values()))
         return nn.ModuleDict({"action": head})
 
     def compute(self, embodiment: str, obs: Mapping[str, Tensor]) -> tuple[dict[str, Tensor], dict[str, Tensor]]:
