@@ -85,7 +85,7 @@ class Experiment:
 
 
 class StageLog:
-    """Numbered stages: logs each title, skips the finished ones, appends the outcome to ``stages.jsonl``."""
+    """Numbered stages: logs each title, skips the finished ones, adds the outcome to ``stages.jsonl`` (atomically)."""
 
     def __init__(self, out: Path, total: int) -> None:
         self.path, self.total, self.index = out / STAGE_LOG, total, 0
@@ -102,8 +102,8 @@ class StageLog:
         if not done:
             LOG.info("      done in %.1f s", seconds)
         entry = {"stage": name, "status": status, "seconds": round(seconds, 3), "finished": time.time()}
-        with self.path.open("a") as log:
-            log.write(json.dumps(entry) + "\n")
+        logged = self.path.read_text() if self.path.exists() else ""
+        atomic.write_text(self.path, logged + json.dumps(entry) + "\n")  # never a torn line for read_stage_log
 
 
 def read_stage_log(out: Path) -> list[dict[str, Any]]:
