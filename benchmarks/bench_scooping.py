@@ -33,7 +33,7 @@ def main() -> None:
         f"Machine: {machine()}. Command: `.venv/bin/python benchmarks/bench_scooping.py --runs {args.runs} "
         f"--seeds {args.seeds}`.",
         "Rates: median of runs (one episode per run, seeds 0, 1, ...), human, quick resolution, 30 Hz, images "
-        f"rendered. Success: seeds 1000 .. {1000 + args.seeds - 1} (set `human`).",
+        f"rendered. Success: seeds 1000 .. {1000 + args.seeds - 1} (set `human`), no images.",
         "",
         *RATES_TABLE,
     ]

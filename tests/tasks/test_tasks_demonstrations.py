@@ -110,13 +110,15 @@ def test_collect_writes_valid_loadable_episodes_and_resumes(tmp_path: Path) -> N
 
 
 def test_same_seed_gives_the_same_episode(tmp_path: Path) -> None:
-    paths = []
-    for name in ("a", "b"):
-        demonstrator = Demonstrator(CollectConfig(body="human", mode="bimanual"), tmp_path / name)
+    paths, flags = [], []
+    for name in ("a", "b", None):  # the last records nothing and so renders no camera
+        demonstrator = Demonstrator(CollectConfig(body="human", mode="bimanual"), name and tmp_path / name)
         outcome = demonstrator.run(5)
         demonstrator.close()
         assert outcome.result.success, outcome.result.explanation
         paths.append(outcome.path)
+        flags.append(outcome.result.flags)
+    assert paths[2] is None and np.array_equal(flags[0], flags[1]) and np.array_equal(flags[0], flags[2])
     with h5py.File(paths[0]) as a, h5py.File(paths[1]) as b:
         for key in ("actions/eef", "actions/gripper", "observations/proprioceptions/other/right_hand_joints"):
             assert np.array_equal(a[key][()], b[key][()])

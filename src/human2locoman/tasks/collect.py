@@ -84,7 +84,10 @@ class EpisodeOutcome:
 
 
 class Demonstrator:
-    """An env, a task and a recorder for one process; :meth:`run` performs one seeded demonstration."""
+    """An env, a task and a recorder for one process; :meth:`run` performs one seeded demonstration.
+
+    Without ``stage_dir`` nothing is recorded and no camera is rendered (a success count runs ~2x faster;
+    rendering changes no physics, so the outcome is the same)."""
 
     def __init__(self, config: CollectConfig, stage_dir: Path | None = None) -> None:
         from human2locoman.sim.env import EnvConfig, H2LEnv
@@ -122,7 +125,7 @@ class Demonstrator:
         for k in range(steps):
             frame = unified.apply(operator.frame(k / self.config.fps))
             observed = observation
-            observation = robot.step(mapper(frame))
+            observation = robot.step(mapper(frame), images=recorder is not None)
             if recorder is not None:
                 recorder.add(observed, robot.accepted_command(), frame)
             monitor.update(*task.conditions(env, plan))
