@@ -1,9 +1,8 @@
-"""The bimanual posture keeps the workspace the tasks' bimanual scenes are built around, which a posture reared
-up on the hind feet could not."""
+"""The bimanual posture keeps the workspace the tasks' bimanual scenes are built around, kneeling on the hind
+shins with the front legs free."""
 
 from __future__ import annotations
 
-import itertools
 import math
 
 import mujoco
@@ -38,32 +37,20 @@ def test_grippers_and_head_eyes_stay_where_the_task_scenes_expect_them() -> None
         assert turned < frame.angle_tolerance, f"{frame.name} turned {math.degrees(turned):.1f} deg"
 
 
-def test_rearing_on_the_hind_feet_cannot_keep_the_workspace() -> None:
-    """With the trunk as the head eyes' tolerance allows (up to 5 cm higher, pitched +-5 deg), no hind-leg
-    configuration with its knee above the ground puts the foot on the ground under the centre of mass: the
-    nearest stays over 10 cm behind it."""
+def test_bimanual_kneels_on_the_hind_shins_with_the_centre_of_mass_over_them() -> None:
     model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
     data = mujoco.MjData(model)
     robot = LocoManRobot(model, data)
     robot.reset("bimanual")
+    for _ in range(400):
+        robot.step()
     lay = robot.layout
-    sitting = data.qpos.copy()
+    front, hind = data.site_xpos[lay.foot_sites[:2]], data.site_xpos[lay.foot_sites[2:]]
+    knees = data.site_xpos[lay.knee_sites[2:]]
+    assert np.all(front[:, 2] > 0.1), "the front legs are off the ground"
+    assert np.all(hind[:, 2] < 0.03) and np.all(knees[:, 2] < 0.03), "hind knees and feet on the ground"
+    com = robot_com(model, data, lay)
+    assert knees[:, 0].max() < com[0] < hind[:, 0].min(), "centre of mass between the hind knees and feet"
+    assert hind[:, 1].min() < com[1] < hind[:, 1].max()
     pitch = geometry.matrix_to_rpy(data.xmat[lay.trunk_body].reshape(3, 3))[1]
-    leg, foot, knee = lay.joint_qpos[lay.leg_joints(2)], lay.foot_sites[2], lay.knee_sites[2]
-    ranges = [
-        np.linspace(low, high, n)
-        for (low, high), n in zip(lay.joint_range[lay.leg_joints(2)], (7, 60, 30), strict=True)
-    ]
-    tilt = math.radians(5.0)
-    for lift, turn in ((0.0, -tilt), (0.05, -tilt), (0.05, tilt)):
-        nearest = -np.inf
-        for joints in itertools.product(*ranges):
-            data.qpos[:] = sitting
-            data.qpos[lay.base_qpos + 2] += lift
-            data.qpos[lay.base_qpos + 3 : lay.base_qpos + 7] = geometry.rpy_to_quat([0.0, pitch + turn, 0.0])
-            data.qpos[leg] = joints
-            mujoco.mj_kinematics(model, data)
-            standing = 0.015 <= data.site_xpos[foot][2] <= 0.03 and data.site_xpos[knee][2] >= 0.012
-            if standing:
-                nearest = max(nearest, float(data.site_xpos[foot][0] - robot_com(model, data, lay)[0]))
-        assert -0.3 < nearest < -0.10, (lift, turn, nearest)
+    assert math.degrees(pitch) < -30.0, "the trunk is reared up"

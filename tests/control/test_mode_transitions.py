@@ -84,7 +84,7 @@ def test_stance_to_unimanual_and_back(arm: str) -> None:
     assert data.site_xpos[foot][2] < 0.025
 
 
-def test_stance_to_bimanual_sits_down_without_falling() -> None:
+def test_stance_to_bimanual_kneels_down_without_falling() -> None:
     model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
     data = mujoco.MjData(model)
     robot = LocoManRobot(model, data)
@@ -99,14 +99,14 @@ def test_stance_to_bimanual_sits_down_without_falling() -> None:
     assert pitch == pytest.approx(mode_spec("bimanual").torso_rpy[1], abs=math.radians(2.0))
     assert state.body_error[1] < math.radians(1.0)
     assert np.all(state.eef_error[:, 0] < 0.01)
-    seats = data.site_xpos[robot.layout.seat_sites]
-    assert np.all(seats[:, 2] < 0.01)
+    knees = data.site_xpos[robot.layout.knee_sites[2:]]
+    assert np.all(knees[:, 2] < 0.03), "kneeling on the hind shins"
 
 
-def _sitting_robot(sat_down: bool) -> LocoManRobot:
+def _kneeling_robot(knelt_down: bool) -> LocoManRobot:
     model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
     robot = LocoManRobot(model, mujoco.MjData(model))
-    if not sat_down:
+    if not knelt_down:
         robot.reset("bimanual")
         return robot
     robot.reset("stance")
@@ -116,9 +116,9 @@ def _sitting_robot(sat_down: bool) -> LocoManRobot:
     return robot
 
 
-@pytest.mark.parametrize("sat_down", [False, True], ids=["reset-to-bimanual", "after-sitting-down"])
-def test_bimanual_stands_up_to_stance(sat_down: bool) -> None:
-    robot = _sitting_robot(sat_down)
+@pytest.mark.parametrize("knelt_down", [False, True], ids=["reset-to-bimanual", "after-kneeling-down"])
+def test_bimanual_stands_up_to_stance(knelt_down: bool) -> None:
+    robot = _kneeling_robot(knelt_down)
     _, roll = _run_transition(robot, "stance")
     assert roll < math.radians(3.0)
     _assert_standing(robot)

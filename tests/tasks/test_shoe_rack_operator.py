@@ -52,4 +52,4 @@ def test_robot_bimanual_operator_taps_the_shoe_into_line_with_its_pair(scenes, d
     demonstration = demonstrate(*scenes("shoe_rack", "locoman", "bimanual"), 2)
     result, operator, torso = demonstration.result, demonstration.operator, demonstration.commands[:, :6]
     assert result.success and result.score == 3, result.explanation
-    assert not operator.jobs and np.allclose(torso, torso[0])  # sitting, the torso holds its reset pose
+    assert not operator.jobs and np.allclose(torso, torso[0])  # kneeling, the torso holds its reset pose

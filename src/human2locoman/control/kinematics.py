@@ -47,7 +47,6 @@ class RobotLayout:
     foot_sites: IntArray
     knee_sites: IntArray
     eef_sites: IntArray
-    seat_sites: IntArray
     robot_bodies: IntArray
 
     @staticmethod

@@ -2,16 +2,13 @@
 
 Postures are defined for the robot alone, trunk above the world origin facing +x, and solved kinematically
 (the WBC's own prioritized IK) so that the centre of mass lies over the support polygon (unimanual: the
-centroid of the three stance feet), then settled physically. Bimanual mode is a supported sitting posture
-(no dynamic two-foot balance): the trunk pitched up by 0.9 rad, its rear corners and the hind thighs lying
-forward on the ground carry the load (centre of mass between them), both front legs manipulate.
+centroid of the three stance feet; bimanual: of the four hind contacts), then settled physically. Bimanual
+mode rears up on the hind legs: the trunk pitched up by 0.7 rad, the robot kneels on its hind shins (each hind
+calf lies on the ground, knee and foot touching: a 0.21 x 0.25 m support under the centre of mass, which a
+point foot of 2 cm radius could not give without ankle torque), both front legs manipulate.
 
-It sits rather than rears up on the hind feet because the tasks' bimanual scenes fix its workspace
-(``BIMANUAL_WORKSPACE``): head eyes within 5 cm / 5 deg of this posture's keep the trunk pitched up by
-0.9 +- 0.09 rad with the hind hips 3-9 cm above the ground, and from there no hind-leg configuration puts a
-foot on the ground nearer than 13 cm behind the centre of mass (the legs' 0.213 m links, the thigh's 4.501 rad
-limit; ``test_rearing_on_the_hind_feet_cannot_keep_the_workspace``). Standing up from sitting is a sequence of
-statically stable stages (``_stand_up_stages``).
+Kneeling down from stance and standing back up are sequences of statically stable stages
+(``_kneel_down_stages``, ``_stand_up_stages``) in which the hind feet stay where they are.
 
 Joint tuples are (hip, thigh, calf) per leg and (joint 1, 2, 3) per manipulator, right side; left-side
 values are mirrored (hip and manipulator joints 2, 3 change sign).
@@ -32,10 +29,16 @@ MANIPULATION_ARM = (-np.pi / 8, 0.0, 1.57)
 STANCE_LEG = (0.0, 0.9, -1.8)
 LIFTED_FRONT_LEG = (0.0, -0.1, -1.4)
 STANCE_HEIGHT = 0.2848
-BIMANUAL_PITCH = -0.9
-SITTING_HIND_LEG = (0.0, -0.58, -2.7)
-SITTING_FRONT_LEG = (0.0, 0.2, -1.0)
 TORSO_RPY_RANGE = (0.40, 0.25, 0.40)
+REARED_PITCH = -0.7
+REARED_FRONT_LEG = (0.0, 0.65, -1.38)
+KNEELING_HIND_LEG = (0.0, 0.5, -1.408)
+"""Hind calf lying on the ground (knee at 0.012, foot at 0.02): thigh + calf = pitch - pi/2 - asin(0.008 / 0.213)."""
+REARED_HEIGHT = 0.34
+KNEELING_ARM = (-np.pi / 8 - 0.2, 0.0, 1.57)
+"""Manipulator joints at rest while kneeling: joint 1 turned 0.2 rad further than in unimanual, so that each
+gripper rests within 4 deg of the orientation the bimanual operators were built around (turned 0.27 rad,
+the match is exact but pouring's outward roll then runs into joint 1's limit by 0.05 rad)."""
 
 
 @dataclass(frozen=True)
@@ -55,14 +58,15 @@ class WorkspaceFrame:
 _GRIPPER_TOLERANCE = (0.02, float(np.radians(5.0)))
 _CAMERA_TOLERANCE = (0.05, float(np.radians(5.0)))
 BIMANUAL_WORKSPACE = (
-    WorkspaceFrame("site", "right_eef", (0.5971, -0.1728, 0.3014), (-2.0919, -0.0007, 1.5712), *_GRIPPER_TOLERANCE),
-    WorkspaceFrame("site", "left_eef", (0.5971, 0.1728, 0.3014), (2.0919, -0.0007, -1.5712), *_GRIPPER_TOLERANCE),
-    WorkspaceFrame("camera", "main_left", (0.1106, 0.03, 0.3694), (1.7706, 0.0, -1.5708), *_CAMERA_TOLERANCE),
-    WorkspaceFrame("camera", "main_right", (0.1106, -0.03, 0.3694), (1.7706, 0.0, -1.5708), *_CAMERA_TOLERANCE),
+    WorkspaceFrame("site", "right_eef", (0.4873, -0.1732, 0.3208), (-2.024, -0.0004, 1.5705), *_GRIPPER_TOLERANCE),
+    WorkspaceFrame("site", "left_eef", (0.4875, 0.1722, 0.3206), (2.024, -0.0013, -1.5719), *_GRIPPER_TOLERANCE),
+    WorkspaceFrame("camera", "main_left", (0.1255, 0.0299, 0.498), (1.5743, -0.0004, -1.5715), *_CAMERA_TOLERANCE),
+    WorkspaceFrame("camera", "main_right", (0.1254, -0.0301, 0.4981), (1.5743, -0.0004, -1.5715), *_CAMERA_TOLERANCE),
 )
 """The bimanual workspace that the toy-collection, shoe-rack and pouring robot operators and scenes assume:
 the grippers' rest poses (2 cm, 5 deg) and the head eyes (5 cm, 5 deg: both grippers and the table in view).
-Any bimanual posture must keep it (``tests/control/test_bimanual_workspace.py``)."""
+A change of the bimanual posture that moves it must move those scenes too
+(``tests/control/test_bimanual_workspace.py``)."""
 UNIMANUAL_RIGHT_TORSO_ENVELOPE = ((-0.40, 0.40), (-0.25, 0.196), (-0.350, 0.40))
 """Torso (roll, pitch, yaw) commands (rad, one axis at a time, unified frame) that the safety filter accepts in
 unimanual-right with the gripper held at its nominal pose: roll and nose-up pitch reach the reference ranges;
@@ -76,16 +80,14 @@ Unimanual-left mirrors it (roll and yaw bounds swap sign)."""
 class ModeSpec:
     """Which points touch the ground, which points are placed and which manipulators track poses.
 
-    ``contacts`` / ``points`` are site names (feet, knees), ``supports`` trunk sites carrying load;
-    ``arms`` flags (right, left); ``joints (18,)`` the initial guess of the posture; ``torso_rpy`` the
-    nominal trunk orientation; ``torso_height`` its initial height (lowered until the supports touch the
-    ground when there are supports); ``balance`` whether the trunk's horizontal position is solved to put
-    the centre of mass over the support polygon's centroid.
+    ``contacts`` / ``points`` are site names (feet, knees); ``arms`` flags (right, left); ``joints (18,)``
+    the initial guess of the posture; ``torso_rpy`` the nominal trunk orientation; ``torso_height`` its
+    initial height; ``balance`` whether the trunk's horizontal position is solved to put the centre of mass
+    over the support polygon's centroid.
     """
 
     name: str
     contacts: tuple[str, ...]
-    supports: tuple[str, ...]
     points: tuple[str, ...]
     arms: tuple[bool, bool]
     joints: tuple[float, ...]
@@ -112,28 +114,28 @@ def mode_spec(mode: str) -> ModeSpec:
     s, folded = STANCE_LEG, FOLDED_ARM
     if mode == "stance":
         return ModeSpec(
-            mode, ("FR_foot", "FL_foot", "RR_foot", "RL_foot"), (), (), (False, False),
+            mode, ("FR_foot", "FL_foot", "RR_foot", "RL_foot"), (), (False, False),
             _joints((s, s, s, s), (folded, _mirror_arm(folded))), (0.0, 0.0, 0.0), STANCE_HEIGHT, False,
         )  # fmt: skip
     if mode == "unimanual-right":
         return ModeSpec(
-            mode, ("FL_foot", "RR_foot", "RL_foot"), (), (), (True, False),
+            mode, ("FL_foot", "RR_foot", "RL_foot"), (), (True, False),
             _joints((LIFTED_FRONT_LEG, s, s, s), (MANIPULATION_ARM, _mirror_arm(folded))),
             (0.0, 0.0, 0.0), STANCE_HEIGHT, True,
         )  # fmt: skip
     if mode == "unimanual-left":
         return ModeSpec(
-            mode, ("FR_foot", "RR_foot", "RL_foot"), (), (), (False, True),
+            mode, ("FR_foot", "RR_foot", "RL_foot"), (), (False, True),
             _joints((s, _mirror_leg(LIFTED_FRONT_LEG), s, s), (folded, _mirror_arm(MANIPULATION_ARM))),
             (0.0, 0.0, 0.0), STANCE_HEIGHT, True,
         )  # fmt: skip
     if mode == "bimanual":
-        front, hind = SITTING_FRONT_LEG, SITTING_HIND_LEG
+        front, hind = REARED_FRONT_LEG, KNEELING_HIND_LEG
         return ModeSpec(
-            mode, ("RR_knee", "RL_knee"), ("seat_right", "seat_left"), ("RR_foot", "RL_foot"), (True, True),
+            mode, ("RR_knee", "RL_knee", "RR_foot", "RL_foot"), (), (True, True),
             _joints((front, _mirror_leg(front), hind, _mirror_leg(hind)),
-                    (MANIPULATION_ARM, _mirror_arm(MANIPULATION_ARM))),
-            (0.0, BIMANUAL_PITCH, 0.0), 0.0, False,
+                    (KNEELING_ARM, _mirror_arm(KNEELING_ARM))),
+            (0.0, REARED_PITCH, 0.0), REARED_HEIGHT, True,
         )  # fmt: skip
     raise ConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
 
@@ -155,8 +157,6 @@ class Keyframe:
     Targets are assembled from the nominal targets of named modes: the torso pose of ``torso``, the ground
     contacts of ``contacts``, the placed ``points`` (site names) at their positions in ``points_at``'s
     posture, manipulator joints of ``arm_posture``'s posture, and end-effector tracking where ``arms``.
-    With ``joint_space`` the servos alone move all 18 joints to ``arm_posture``'s posture (no whole-body
-    control: used where the contact set changes by the robot settling onto new supports).
     """
 
     duration: float
@@ -166,7 +166,6 @@ class Keyframe:
     points_at: str
     arm_posture: str
     arms: tuple[bool, bool]
-    joint_space: bool = False
 
 
 def _unimanual_keyframes(mode: str, seconds: float) -> list[Keyframe | Stage]:
@@ -184,73 +183,75 @@ def _unimanual_keyframes(mode: str, seconds: float) -> list[Keyframe | Stage]:
 
 @dataclass(frozen=True)
 class Stage:
-    """One segment of the stand-up from bimanual, with targets in the frame of the nominal sitting posture
-    (trunk above the origin facing +x), moved onto where the robot sits when the transition starts.
+    """One segment of kneeling down or standing up, with targets in the frame of the nominal posture it starts
+    from (trunk above the origin facing +x), moved onto where the robot stands when the transition starts.
 
     In ``duration`` seconds the ``points`` ((site name, world position) pairs) move to their positions and the
     trunk to ``torso`` (x, y, height, nose-up pitch; None: it stays), while the ground ``contacts`` (site
-    names) are held where they are and the trunk ``supports`` carry load; the manipulators fold.
+    names) are held where they are; the manipulators fold.
     """
 
     duration: float
     contacts: tuple[str, ...]
     points: tuple[tuple[str, tuple[float, float, float]], ...] = ()
-    supports: tuple[str, ...] = ()
     torso: tuple[float, float, float, float] | None = None
 
 
-FRONT_FEET_DOWN = (0.33, 0.2)
-"""(x, |y|) where the front feet are put down ahead of the sitting robot (its centre of mass is at x 0.03)."""
-SPLAYED_KNEE = (0.0, 0.23)
-"""(x, |y|) where the hind knees are put down, splayed out beside and behind the centre of mass."""
-CROUCH = (0.22, 0.12)
-"""(x, height) of the trunk in the level crouch on the splayed knees and the front feet."""
-LEAN = (0.02, 0.05)
-"""(forward, sideways) shift of the trunk from the crouch, away from the hind leg about to lift, that puts the
-centre of mass well inside the three remaining supports."""
-TUCKED_HIND_FOOT = (0.0, 0.127)
-"""(x, |y|) where each hind foot is put down under its hip, knee pointing back as in stance."""
+STANCE_HIND_FOOT_X = -0.188
+"""x of the hind feet in the nominal stance posture (trunk over the origin); they stay put while kneeling down."""
+KNEELING_HIND_FOOT_X = 0.111
+"""x of the hind feet in the nominal kneeling posture (its frame: trunk over the origin)."""
+FOOT_Y = 0.127
+STANCE_FRONT_FOOT_X = 0.187
+HIND_SHIN = 0.212
+"""Horizontal knee-to-foot distance of a hind calf lying on the ground."""
+
+
+def _pair(names: tuple[str, str], x: float, y: float, z: float) -> tuple[tuple[str, tuple[float, float, float]], ...]:
+    return ((names[0], (x, -y, z)), (names[1], (x, y, z)))
+
+
+_KNEES, _HIND, _FRONT = ("RR_knee", "RL_knee"), ("RR_foot", "RL_foot"), ("FR_foot", "FL_foot")
+_FEET = _FRONT + _HIND
+
+
+def _kneel_down_stages(seconds: float) -> list[Keyframe | Stage]:
+    """stance -> kneeling on the hind shins, in the stance frame, each stage statically stable.
+
+    The hind feet stay where they are. On four feet the trunk moves forward and down (centre of mass well
+    inside the feet) while the hind knees swing back and down behind the feet; with the knees on the ground
+    the trunk moves back over the shins and pitches up a little while the front feet still touch; the front
+    feet lift (the shins carry the robot); then the trunk pitches up to the kneeling posture and the
+    manipulators take their rest poses.
+    """
+    f, y = STANCE_HIND_FOOT_X, FOOT_Y
+    both, none = (True, True), (False, False)
+    return [
+        Stage(1.5 * seconds, _FEET, _pair(_KNEES, f - 0.205, y, 0.04), torso=(f + 0.128, 0.0, 0.175, 0.0)),
+        Stage(0.5 * seconds, _FEET, _pair(_KNEES, f - HIND_SHIN, y, 0.012), torso=(f + 0.128, 0.0, 0.172, 0.0)),
+        Stage(1.5 * seconds, _KNEES + _FEET, torso=(f - 0.12, 0.0, 0.24, 0.2)),
+        Stage(0.5 * seconds, _KNEES + _HIND, _pair(_FRONT, STANCE_FRONT_FOOT_X - 0.05, y, 0.08)),
+        Keyframe(1.5 * seconds, "bimanual", "bimanual", _FRONT, "bimanual", "bimanual", none),
+        Keyframe(0.5 * seconds, "bimanual", "bimanual", (), "bimanual", "bimanual", both),
+    ]
 
 
 def _stand_up_stages(seconds: float) -> list[Stage]:
-    """bimanual -> crouch on four feet, each step statically stable (centre of mass over the support).
+    """kneeling -> crouch on four feet and knees -> lift the knees, in the kneeling frame (the reverse path).
 
-    Sitting, the centre of mass lies between the trunk's rear corners and the hind knees, and the hind hips
-    are 4 cm up: too low for the legs to swing under the body. So: put the front feet down ahead (the seat
-    and the front feet carry the robot), lift the hind knees and put them down splayed out beside the centre
-    of mass, push up into a level crouch on the knees and front feet, then for one hind leg at a time lean
-    away from it onto the other three supports, lift its knee, swing it back and out around the hip and put
-    its foot down under the hip. The last keyframe (stance) stands up on the four feet.
+    The manipulators fold and the front feet come in while the shins carry the robot; the trunk pitches down
+    and moves back (the front legs reach forward, so the centre of mass stays over the shins); the front
+    feet go down; on feet and knees the trunk moves forward over the feet; the knees lift and swing forward.
     """
-    knees, seats, front = ("RR_knee", "RL_knee"), ("seat_right", "seat_left"), ("FR_foot", "FL_foot")
-    (fx, fy), (kx, ky), (hx, hy) = FRONT_FEET_DOWN, SPLAYED_KNEE, TUCKED_HIND_FOOT
-    (cx, cz), (ax, ay) = CROUCH, LEAN
-    hip_x = cx - 0.1881
-
-    def pair(
-        names: tuple[str, str], x: float, y: float, z: float
-    ) -> tuple[tuple[str, tuple[float, float, float]], ...]:
-        return ((names[0], (x, -y, z)), (names[1], (x, y, z)))
-
-    stages = [
-        Stage(seconds, knees, pair(front, fx, fy, 0.06), seats),
-        Stage(seconds / 2, knees, pair(front, fx, fy, 0.02), seats),
-        Stage(0.6 * seconds, front, pair(knees, 0.095, 0.127, 0.052), seats),
-        Stage(seconds, front, pair(knees, kx, ky, 0.05), seats),
-        Stage(seconds / 2, front, pair(knees, kx, ky, 0.017), seats),
-        Stage(1.5 * seconds, knees + front, torso=(cx, 0.0, cz, 0.0)),
+    f, y = KNEELING_HIND_FOOT_X, FOOT_Y
+    return [
+        Stage(seconds, _KNEES + _HIND, _pair(_FRONT, f + 0.19, y, 0.15)),
+        Stage(2.0 * seconds, _KNEES + _HIND, _pair(_FRONT, f + 0.26, y, 0.08), torso=(f - 0.18, 0.0, 0.23, 0.35)),
+        Stage(0.5 * seconds, _KNEES + _HIND, _pair(_FRONT, f + 0.26, y, 0.02)),
+        Stage(2.5 * seconds, _KNEES + _FEET, torso=(f + 0.128, 0.0, 0.172, 0.0)),
+        Stage(0.5 * seconds, _FEET, _pair(_KNEES, f - 0.205, y, 0.05)),
+        Stage(seconds, _FEET, _pair(_KNEES, f - 0.16, y, 0.13), torso=(f + 0.05, 0.0, 0.25, 0.0)),
     ]
-    for side, knee, foot, holds in ((-1.0, "RR_knee", "RR_foot", "RL_knee"), (1.0, "RL_knee", "RL_foot", "RR_foot")):
-        contacts = (holds, *front)
-        stages += [
-            Stage(0.8 * seconds, (knee, *contacts), torso=(cx + ax, -side * ay, cz, 0.0)),
-            Stage(seconds / 2, contacts, ((knee, (kx, side * ky, 0.06)),)),
-            Stage(0.6 * seconds, contacts, ((knee, (hip_x, side * 0.30, 0.10)),)),
-            Stage(0.6 * seconds, contacts, ((knee, (hip_x - 0.12, side * 0.25, 0.10)),)),
-            Stage(0.6 * seconds, contacts, ((foot, (hx, side * hy, 0.06)),)),
-            Stage(seconds / 2, contacts, ((foot, (hx, side * hy, 0.02)),)),
-        ]
-    return stages
 
 
 def transition_keyframes(start: str, goal: str, seconds: float) -> list[Keyframe | Stage]:
@@ -265,11 +266,7 @@ def transition_keyframes(start: str, goal: str, seconds: float) -> list[Keyframe
     if start == "bimanual":
         return [*_stand_up_stages(seconds), Keyframe(1.5 * seconds, "stance", "stance", (), "stance", "stance", none)]
     if goal == "bimanual":
-        both = (True, True)
-        return [
-            Keyframe(2.5 * seconds, "bimanual", "bimanual", (), "bimanual", "bimanual", both, joint_space=True),
-            Keyframe(seconds, "bimanual", "bimanual", ("RR_foot", "RL_foot"), "bimanual", "bimanual", both),
-        ]
+        return _kneel_down_stages(seconds)
     if start == "stance":
         return _unimanual_keyframes(goal, seconds)
     spec = mode_spec(start)

@@ -34,10 +34,8 @@ class WbcTargets:
     """World-frame targets of one control tick.
 
     ``torso_pos (3,)``, ``torso_rot (3, 3)``; ``contact_sites (k,)`` with ``contact_pos (k, 3)``: points held
-    on the ground, first priority and the QP's contacts (feet; knees and trunk corners when sitting);
-    ``support_sites (j,)``: further load-carrying QP contacts on the trunk, held by the torso task (the
-    trunk's rear corners when sitting); ``point_sites (m,)`` with ``point_pos (m, 3)``: free points to place
-    (swing feet); ``eef_pos (2, 3)``,
+    on the ground, first priority and the QP's contacts (feet; hind knees too when kneeling);
+    ``point_sites (m,)`` with ``point_pos (m, 3)``: free points to place (swing feet); ``eef_pos (2, 3)``,
     ``eef_rot (2, 3, 3)`` (right, left) tracked where ``arm_active (2,)``, otherwise the manipulator holds
     ``arm_posture (2, 3)``; ``grippers (2,)``.
     """
@@ -46,7 +44,6 @@ class WbcTargets:
     torso_rot: Array
     contact_sites: IntArray
     contact_pos: Array
-    support_sites: IntArray
     point_sites: IntArray
     point_pos: Array
     eef_pos: Array
@@ -161,7 +158,7 @@ class WholeBodyController:
         bias = data.qfrc_bias[lay.dofs]
         qdd = np.zeros(N_DOFS)
         qdd[:6] = self._base_acceleration(data, targets)
-        sites = np.concatenate([targets.contact_sites, targets.support_sites])
+        sites = targets.contact_sites
         jc = np.vstack([self._jac.position(data, s) for s in sites]) if len(sites) else np.zeros((0, N_DOFS))
         solution = self._qp.solve(mass[:6], bias[:6], jc[:, :6], qdd)
         qdd[:6] += solution.base_correction

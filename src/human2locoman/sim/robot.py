@@ -15,7 +15,7 @@ from human2locoman.control.kinematics import RobotLayout, robot_com
 from human2locoman.control.modes import TORSO_RPY_RANGE, Keyframe, ModeSpec, Stage, mode_spec, transition_keyframes
 from human2locoman.control.safety import SafetyFilter, SafetyReport
 from human2locoman.control.smoothing import step_command
-from human2locoman.control.wbc import JointCommand, WbcTargets, WholeBodyController
+from human2locoman.control.wbc import WbcTargets, WholeBodyController
 from human2locoman.errors import UserError
 
 ASSETS = Path(str(resources.files("human2locoman.sim") / "assets"))
@@ -36,7 +36,6 @@ TRUNK_SITE = "trunk"
 FOOT_SITES = tuple(f"{leg}_foot" for leg in LEGS)
 KNEE_SITES = tuple(f"{leg}_knee" for leg in LEGS)
 EEF_SITES = ("right_eef", "left_eef")
-SEAT_SITES = ("seat_right", "seat_left")
 MAIN_CAMERAS = ("main_left", "main_right")
 WRIST_CAMERAS = ("right_wrist", "left_wrist")
 
@@ -88,7 +87,6 @@ def robot_layout(model: mujoco.MjModel, prefix: str = "") -> RobotLayout:
         foot_sites=ids(mujoco.mjtObj.mjOBJ_SITE, FOOT_SITES),
         knee_sites=ids(mujoco.mjtObj.mjOBJ_SITE, KNEE_SITES),
         eef_sites=ids(mujoco.mjtObj.mjOBJ_SITE, EEF_SITES),
-        seat_sites=ids(mujoco.mjtObj.mjOBJ_SITE, SEAT_SITES),
         robot_bodies=bodies,
     )
 
@@ -140,14 +138,13 @@ _POSTURES: dict[tuple[str, ControllerConfig], _Posture] = {}
 
 @dataclass
 class _Segment:
-    """One running keyframe (or stand-up stage) of a transition: interpolation ``start`` -> ``goal`` targets
-    (or, for a joint-space keyframe, ``joints (18,)`` -> the keyframe's posture) over ``duration`` seconds."""
+    """One running keyframe (or stage) of a transition: interpolation ``start`` -> ``goal`` targets over
+    ``duration`` seconds."""
 
     keyframe: Keyframe | Stage
     mode: str
     start: WbcTargets
     goal: WbcTargets
-    joints: np.ndarray
     duration: float
     elapsed: float = 0.0
 
@@ -166,10 +163,10 @@ class LocoManRobot:
     safety filter (rejected -> the previous command is kept) and is approached at bounded speed.
 
     Modes: ``stance`` (four feet), ``unimanual-right``/``-left`` (three feet, torso moves in 6D, one gripper),
-    ``bimanual`` (a supported sitting posture: trunk pitched up by 0.9 rad on its rear corners and the hind
-    thighs, both grippers; the body command is ignored). Parts of the command a mode does not use are
-    ignored. ``transition(mode)`` runs a scripted, physically simulated transition in the next ``step()``s
-    (between any two modes; from bimanual the robot stands up through a crouch on its splayed knees).
+    ``bimanual`` (reared up, kneeling on the hind shins with the trunk pitched up by 0.7 rad, both grippers;
+    the body command is ignored). Parts of the command a mode does not use are ignored. ``transition(mode)``
+    runs a scripted, physically simulated transition in the next ``step()``s (between any two modes; to and
+    from bimanual through statically stable stages on the hind feet and knees).
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, config: RobotConfig | None = None) -> None:
@@ -336,7 +333,7 @@ class LocoManRobot:
         self._start_frame = self._anchor(self.mode)
 
     def _stage_targets(self, stage: Stage) -> WbcTargets:
-        """World targets of a stand-up ``stage``: its sitting-frame targets moved to where the transition began."""
+        """World targets of a stand-up ``stage``: its start-posture targets moved to where the transition began."""
         assert self._targets is not None
         lay, data, frame, prefix = self.layout, self.data, self._start_frame, self.config.prefix
         contact_sites = _site_targets(self.model, prefix, stage.contacts)
@@ -352,7 +349,6 @@ class LocoManRobot:
             torso_rot=torso_rot,
             contact_sites=contact_sites,
             contact_pos=data.site_xpos[contact_sites].copy().reshape(-1, 3),
-            support_sites=_site_targets(self.model, prefix, stage.supports),
             point_sites=point_sites,
             point_pos=geometry.transform_points(frame, np.array([p for _, p in stage.points]).reshape(-1, 3)),
             eef_pos=data.site_xpos[lay.eef_sites].copy(),
@@ -369,7 +365,6 @@ class LocoManRobot:
         torso = self._nominal_targets(keyframe.torso)
         contact_spec = mode_spec(keyframe.contacts)
         contact_sites = _site_targets(self.model, self.config.prefix, contact_spec.contacts)
-        support_sites = _site_targets(self.model, self.config.prefix, contact_spec.supports)
         contact_pos = data.site_xpos[contact_sites].copy().reshape(-1, 3)
         points_at = self._nominal_targets(keyframe.points_at)
         point_sites = _site_targets(self.model, self.config.prefix, keyframe.points)
@@ -380,7 +375,6 @@ class LocoManRobot:
             torso_rot=torso.torso_rot,
             contact_sites=contact_sites,
             contact_pos=contact_pos,
-            support_sites=support_sites,
             point_sites=point_sites,
             point_pos=point_pos,
             eef_pos=points_at.eef_pos,
@@ -394,7 +388,7 @@ class LocoManRobot:
     def _anchor(self, mode: str) -> np.ndarray:
         """Planar move ``(4, 4)`` taking ``mode``'s nominal ground support onto the measured one."""
         nominal = self._nominal_targets(mode)
-        sites = np.concatenate([nominal.contact_sites, nominal.support_sites])
+        sites = nominal.contact_sites
         nominal_centre = self._posture_kinematics(mode).site_xpos[sites].mean(axis=0)
         measured_centre = self.data.site_xpos[sites].mean(axis=0)
         trunk = self.layout.trunk_site
@@ -423,20 +417,13 @@ class LocoManRobot:
         if self._segment is None:
             keyframe, mode = self._keyframes.pop(0)
             goal = self._stage_targets(keyframe) if isinstance(keyframe, Stage) else self._keyframe_targets(keyframe)
-            joints = self.data.qpos[self.layout.joint_qpos].copy()
-            self._segment = _Segment(keyframe, mode, self._start_targets(goal), goal, joints, keyframe.duration)
+            self._segment = _Segment(keyframe, mode, self._start_targets(goal), goal, keyframe.duration)
         segment = self._segment
         segment.elapsed += self._control_dt
         s = 1.0 if segment.duration <= 0.0 else min(1.0, segment.elapsed / segment.duration)
         s = s * s * (3.0 - 2.0 * s)
-        if isinstance(segment.keyframe, Keyframe) and segment.keyframe.joint_space:
-            self._targets = segment.goal
-            joints = (1.0 - s) * segment.joints + s * self._posture(segment.keyframe.arm_posture).joints
-            zero = np.zeros(len(joints))
-            self.controller.apply(self.data, JointCommand(joints, zero, zero, segment.goal.grippers))
-        else:
-            self._targets = _interpolate(segment.start, segment.goal, s)
-            self.controller.apply(self.data, self.controller.compute(self.data, self._targets))
+        self._targets = _interpolate(segment.start, segment.goal, s)
+        self.controller.apply(self.data, self.controller.compute(self.data, self._targets))
         if segment.elapsed >= segment.duration:
             self._segment = None
             if not self._keyframes:
@@ -551,7 +538,6 @@ def _fk_targets(
         torso_rot=data.site_xmat[layout.trunk_site].reshape(3, 3).copy(),
         contact_sites=contact_sites,
         contact_pos=data.site_xpos[contact_sites].copy().reshape(-1, 3),
-        support_sites=_site_targets(model, prefix, spec.supports),
         point_sites=point_sites,
         point_pos=data.site_xpos[point_sites].copy().reshape(-1, 3),
         eef_pos=data.site_xpos[layout.eef_sites].copy(),
@@ -582,11 +568,6 @@ def _settle_posture(mode: str, controller: ControllerConfig, settle_seconds: flo
     mujoco.mj_kinematics(model, data)
     contact_sites = _site_targets(model, "", spec.contacts)
     ground = np.array([_ground_height(model, s) for s in contact_sites])
-    if spec.supports:
-        supports = _site_targets(model, "", spec.supports)
-        lowest = float(data.site_xpos[supports, 2].min())
-        data.qpos[layout.base_qpos + 2] -= lowest
-        mujoco.mj_kinematics(model, data)
     targets = _fk_targets(model, data, layout, spec, "", grippers)
     targets.contact_pos[:, 2] = ground
     targets.arm_active = np.zeros(2, dtype=bool)

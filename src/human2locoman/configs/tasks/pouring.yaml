@@ -18,7 +18,7 @@ cups:
   - {name: yellow_cup, size: [0.032, 0.045], rgba: [0.95, 0.85, 0.15, 1], mass: 0.05}
   - {name: green_cup,  size: [0.034, 0.042], rgba: [0.25, 0.7, 0.3, 1],   mass: 0.05}
   - {name: pink_cup,   size: [0.033, 0.04],  rgba: [0.95, 0.5, 0.7, 1],   mass: 0.05}
-  # the robot's: low mugs with a low handle at the back. A mug's body is wider than the sitting robot's jaws are
+  # the robot's: low mugs with a low handle at the back. A mug's body is wider than the kneeling robot's jaws are
   # when their pads close parallel (3 cm apart), its handle just that wide: they close on the handle. Low, so that
   # standing under the resting grippers they clear them; the human holds the body above the handle
   - {name: red_mug,   size: [0.03, 0.019], bottom: 0.006, handle: [0.02, 0.0148, 0.006], mass: 0.04,
@@ -53,9 +53,9 @@ scenes:
     fixtures:
       - {name: table, shape: box, size: [0.3, 0.5, 0.375], pos: [0.6, 0.0, 0.375], rgba: [0.55, 0.4, 0.3, 1]}
     areas: [{center: [0.47, -0.2], half: [0.07, 0.08], z: 0.75}, {center: [0.47, 0.2], half: [0.07, 0.08], z: 0.75}]
-  locoman:  # sitting: a table under the grippers; a mug stands at its back edge, its handle over the edge (the
+  locoman:  # kneeling: a table under the grippers; a mug stands at its back edge, its handle over the edge (the
     fixtures:   # jaws close on the handle from above, their lower part behind the edge)
-      - {name: table, shape: box, size: [0.07, 0.32, 0.116], pos: [0.654, 0.0, 0.116], rgba: [0.55, 0.4, 0.3, 1]}
+      - {name: table, shape: box, size: [0.07, 0.32, 0.1255], pos: [0.544, 0.0, 0.1255], rgba: [0.55, 0.4, 0.3, 1]}
     areas:
-      - {center: [0.609, -0.17], half: [0.003, 0.02], z: 0.232, centres: true}
-      - {center: [0.609, 0.17], half: [0.003, 0.02], z: 0.232, centres: true}
+      - {center: [0.499, -0.17], half: [0.003, 0.02], z: 0.251, centres: true}
+      - {center: [0.499, 0.17], half: [0.003, 0.02], z: 0.251, centres: true}

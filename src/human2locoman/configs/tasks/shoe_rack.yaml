@@ -44,7 +44,7 @@ scenes:
       low: 0
       y: [-0.22, -0.04]     # the gripper reaches the high level only to the right of the body ...
       y_low: [-0.1, 0.05]   # ... the lower one further in (and its resting place is beside that)
-    bimanual:  # sitting: the shoes' toes just below the resting grippers, in their reach
-      rack: {front_x: 0.55, half_width: 0.22, depth: 0.22, levels: [0.1, 0.2]}
+    bimanual:  # kneeling: the shoes' toes just below the resting grippers, in their reach
+      rack: {front_x: 0.44, half_width: 0.22, depth: 0.22, levels: [0.119, 0.219]}
       level: 1
       y: [-0.18, 0.18]

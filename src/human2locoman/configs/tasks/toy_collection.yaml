@@ -66,13 +66,13 @@ scenes:
       areas: [{center: [0.5565, -0.07], half: [0.0115, 0.02], z: 0.12, centres: true}]  # palm clears the back edge
       yaw: [1.32, 1.82]  # long side roughly toward the robot: the jaws (no wrist yaw) close across the narrow one
       basket: {center: [0.53, 0.03], half: [0.045, 0.04], z: 0.006, height: 0.06}
-    bimanual:  # sitting up: a narrow stand inside each gripper (its palm passes behind), the basket between
+    bimanual:  # kneeling up: a narrow stand inside each gripper (its palm passes behind), the basket between
       fixtures:
-        - {name: stand_right, shape: box, size: [0.012, 0.022, 0.12], pos: [0.56, -0.11, 0.12], rgba: [0.35, 0.55, 0.75, 1]}
-        - {name: stand_left, shape: box, size: [0.012, 0.022, 0.12], pos: [0.56, 0.11, 0.12], rgba: [0.35, 0.55, 0.75, 1]}
-        - {name: basket_stand, shape: box, size: [0.05, 0.07, 0.097], pos: [0.58, 0.0, 0.097], rgba: [0.55, 0.4, 0.3, 1]}
+        - {name: stand_right, shape: box, size: [0.012, 0.022, 0.1295], pos: [0.45, -0.11, 0.1295], rgba: [0.35, 0.55, 0.75, 1]}
+        - {name: stand_left, shape: box, size: [0.012, 0.022, 0.1295], pos: [0.45, 0.11, 0.1295], rgba: [0.35, 0.55, 0.75, 1]}
+        - {name: basket_stand, shape: box, size: [0.05, 0.07, 0.1065], pos: [0.47, 0.0, 0.1065], rgba: [0.55, 0.4, 0.3, 1]}
       areas:  # toy centres (they may overhang their stand)
-        - {center: [0.56, -0.11], half: [0.003, 0.01], z: 0.24, centres: true}
-        - {center: [0.56, 0.11], half: [0.003, 0.01], z: 0.24, centres: true}
-      basket: {center: [0.58, 0.0], half: [0.035, 0.06], z: 0.2, height: 0.04}
+        - {center: [0.45, -0.11], half: [0.003, 0.01], z: 0.259, centres: true}
+        - {center: [0.45, 0.11], half: [0.003, 0.01], z: 0.259, centres: true}
+      basket: {center: [0.47, 0.0], half: [0.035, 0.06], z: 0.219, height: 0.04}
       yaw: [1.32, 1.82]

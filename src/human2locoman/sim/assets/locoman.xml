@@ -12,8 +12,8 @@
   * Names: legs FR, FL, RR, RL; manipulators right (on FR) and left (on FL).
   * Stereo head camera (main_left / main_right, 6 cm baseline, 120 deg horizontal field of view for a 640x480
     eye): mounted looking forward, tilted 40 deg down, so that the floor workspace in front of the feet is in
-    view in stance and unimanual (axis 40 deg below the horizon), and in the bimanual sitting posture (trunk
-    pitched 52 deg up, axis 12 deg above the horizon) the grippers and the workspace in front of them are.
+    view in stance and unimanual (axis 40 deg below the horizon), and kneeling in bimanual (trunk pitched 40 deg
+    up, axis level with the horizon) the grippers and the workspace in front of them are.
   * Wrist cameras: on a bracket beside the palm, on the side that faces up when the arm manipulates (image up
     = away from the floor, the jaws closing across the image), aimed at the grasp centre <arm>_eef.
   * Gripper: a fixed pad and a pad on a jaw hinged at the palm (0.01 closed .. 1.8 rad open); the moving
@@ -85,8 +85,6 @@
       <geom class="visual" type="box" size="0.1881 0.04675 0.057" rgba="0.2 0.2 0.22 1"/>
       <geom class="visual" type="box" pos="0.2 0 0.03" size="0.012 0.05 0.02" rgba="0.05 0.05 0.05 1"/>
       <site name="trunk" pos="0 0 0"/>
-      <site name="seat_right" pos="-0.1881 -0.04675 -0.057"/>
-      <site name="seat_left" pos="-0.1881 0.04675 -0.057"/>
       <camera name="main_left" pos="0.215 0.03 0.03" xyaxes="0 -1 0 0.643 0 0.766" fovy="104.8"/>
       <camera name="main_right" pos="0.215 -0.03 0.03" xyaxes="0 -1 0 0.643 0 0.766" fovy="104.8"/>
 

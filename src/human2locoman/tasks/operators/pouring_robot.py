@@ -1,4 +1,4 @@
-"""LocoMan's scripted pouring demonstrator (sitting, both grippers), through eq. 1 and the whole-body controller.
+"""LocoMan's scripted pouring demonstrator (kneeling, both grippers), through eq. 1 and the whole-body controller.
 
 The robot's cups are low mugs with a handle at the back (their bodies are wider than the jaws open parallel),
 standing at the table's back edge with the handle over it. Both grippers come down from above over the handles,
@@ -7,7 +7,7 @@ mug down on the source's side of the table, near the middle, lets go and rises c
 when both grippers are near the middle). Then the operator looks where the receiver and the held source actually
 are (:class:`PouringOperator`) and plans the pour (:class:`Pour`): the source is carried over the receiver, high
 enough for the legs to pass it, and rolled *outward* about the forward axis through the grasp point (inward the
-sitting robot rolls only ~30 deg, and a ball leaves a cup only past 90 deg) in two stages, just past the
+kneeling robot rolls only ~30 deg, and a ball leaves a cup only past 90 deg) in two stages, just past the
 horizontal and then further, so that its low lip lies over the receiver's mouth and the ball rolls out slowly and
 drops in. It rolls back, goes back to its spot and is put down.
 

@@ -143,7 +143,7 @@ class RobotRig:
     """LocoMan teleoperated by eq. 1 from a standing operator (``env.agent`` a ``LocoManRobot``).
 
     Its grippers point forward and close sideways (along y). Standing on three legs (unimanual) the gripper
-    comes in from behind, level with the object; sitting up (bimanual) it comes down from above."""
+    comes in from behind, level with the object; kneeling up (bimanual) it comes down from above."""
 
     hover = (0.045, 0.06)
     carry_arc = (0.005, 0.03)
@@ -153,10 +153,10 @@ class RobotRig:
     rest_grip_open = False
     """The gripper stays closed until it is near the object (an open jaw sweeps a wide space)."""
     rise_first_m = 0.0
-    """Sitting, the hand first rises by this much so that the palm (behind and below the grasp centre) clears
+    """Kneeling, the hand first rises by this much so that the palm (behind and below the grasp centre) clears
     the objects on its way."""
     hands_take_turns = False
-    """Sitting, the front feet collide when both grippers are near the middle: one hand waits to carry its
+    """Kneeling, the front feet collide when both grippers are near the middle: one hand waits to carry its
     toy over until the other has left the basket."""
     grasp_above_centre_m = 0.003
     pad_offset_m = 0.015
@@ -185,7 +185,7 @@ class RobotRig:
         return np.asarray(centre) + np.array([0.0, lateral, self.grasp_above_centre_m])
 
     def approach(self, hover_m: float, error: tuple[float, float]) -> np.ndarray:
-        """From behind (y and z missed) or, sitting, from above (x and y missed)."""
+        """From behind (y and z missed) or, kneeling, from above (x and y missed)."""
         if self.from_above:
             return np.array([error[0], error[1], hover_m])
         return np.array([-hover_m, error[0], abs(error[1])])
