@@ -205,6 +205,11 @@ FOOT_Y = 0.127
 STANCE_FRONT_FOOT_X = 0.187
 HIND_SHIN = 0.212
 """Horizontal knee-to-foot distance of a hind calf lying on the ground."""
+CROUCH = (0.128, 0.172)
+"""(ahead of the hind feet, height) of the level trunk crouched on all four feet with the hind knees down, the
+posture both kneeling down and standing up pass through."""
+KNEE_LIFT_BEHIND = 0.205
+"""How far behind its foot a hind knee is lifted off the ground (or comes down) on its way to or from kneeling."""
 
 
 def _pair(names: tuple[str, str], x: float, y: float, z: float) -> tuple[tuple[str, tuple[float, float, float]], ...]:
@@ -224,11 +229,11 @@ def _kneel_down_stages(seconds: float) -> list[Keyframe | Stage]:
     feet lift (the shins carry the robot); then the trunk pitches up to the kneeling posture and the
     manipulators take their rest poses.
     """
-    f, y = STANCE_HIND_FOOT_X, FOOT_Y
+    (f, y), (cx, cz) = (STANCE_HIND_FOOT_X, FOOT_Y), CROUCH
     both, none = (True, True), (False, False)
     return [
-        Stage(1.5 * seconds, _FEET, _pair(_KNEES, f - 0.205, y, 0.04), torso=(f + 0.128, 0.0, 0.175, 0.0)),
-        Stage(0.5 * seconds, _FEET, _pair(_KNEES, f - HIND_SHIN, y, 0.012), torso=(f + 0.128, 0.0, 0.172, 0.0)),
+        Stage(1.5 * seconds, _FEET, _pair(_KNEES, f - KNEE_LIFT_BEHIND, y, 0.04), torso=(f + cx, 0.0, 0.175, 0.0)),
+        Stage(0.5 * seconds, _FEET, _pair(_KNEES, f - HIND_SHIN, y, 0.012), torso=(f + cx, 0.0, cz, 0.0)),
         Stage(1.5 * seconds, _KNEES + _FEET, torso=(f - 0.12, 0.0, 0.24, 0.2)),
         Stage(0.5 * seconds, _KNEES + _HIND, _pair(_FRONT, STANCE_FRONT_FOOT_X - 0.05, y, 0.08)),
         Keyframe(1.5 * seconds, "bimanual", "bimanual", _FRONT, "bimanual", "bimanual", none),
@@ -243,13 +248,13 @@ def _stand_up_stages(seconds: float) -> list[Stage]:
     and moves back (the front legs reach forward, so the centre of mass stays over the shins); the front
     feet go down; on feet and knees the trunk moves forward over the feet; the knees lift and swing forward.
     """
-    f, y = KNEELING_HIND_FOOT_X, FOOT_Y
+    (f, y), (cx, cz) = (KNEELING_HIND_FOOT_X, FOOT_Y), CROUCH
     return [
         Stage(seconds, _KNEES + _HIND, _pair(_FRONT, f + 0.19, y, 0.15)),
         Stage(2.0 * seconds, _KNEES + _HIND, _pair(_FRONT, f + 0.26, y, 0.08), torso=(f - 0.18, 0.0, 0.23, 0.35)),
         Stage(0.5 * seconds, _KNEES + _HIND, _pair(_FRONT, f + 0.26, y, 0.02)),
-        Stage(2.5 * seconds, _KNEES + _FEET, torso=(f + 0.128, 0.0, 0.172, 0.0)),
-        Stage(0.5 * seconds, _FEET, _pair(_KNEES, f - 0.205, y, 0.05)),
+        Stage(2.5 * seconds, _KNEES + _FEET, torso=(f + cx, 0.0, cz, 0.0)),
+        Stage(0.5 * seconds, _FEET, _pair(_KNEES, f - KNEE_LIFT_BEHIND, y, 0.05)),
         Stage(seconds, _FEET, _pair(_KNEES, f - 0.16, y, 0.13), torso=(f + 0.05, 0.0, 0.25, 0.0)),
     ]
 

@@ -333,7 +333,7 @@ class LocoManRobot:
         self._start_frame = self._anchor(self.mode)
 
     def _stage_targets(self, stage: Stage) -> WbcTargets:
-        """World targets of a stand-up ``stage``: its start-posture targets moved to where the transition began."""
+        """World targets of a transition ``stage``: its start-posture targets moved to where the transition began."""
         assert self._targets is not None
         lay, data, frame, prefix = self.layout, self.data, self._start_frame, self.config.prefix
         contact_sites = _site_targets(self.model, prefix, stage.contacts)
