@@ -22,13 +22,20 @@ def _world_pose(model: mujoco.MjModel, data: mujoco.MjData, kind: str, name: str
     return data.cam_xpos[index].copy(), data.cam_xmat[index].reshape(3, 3).copy()
 
 
-def test_grippers_and_head_eyes_stay_where_the_task_scenes_expect_them() -> None:
+def _settled_bimanual() -> LocoManRobot:
+    """The robot alone after ``reset("bimanual")`` and one simulated second of holding still."""
     model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
     data = mujoco.MjData(model)
     robot = LocoManRobot(model, data)
     robot.reset("bimanual")
     for _ in range(400):
         robot.step()
+    return robot
+
+
+def test_grippers_and_head_eyes_stay_where_the_task_scenes_expect_them() -> None:
+    robot = _settled_bimanual()
+    model, data = robot.model, robot.data
     for frame in BIMANUAL_WORKSPACE:
         position, rotation = _world_pose(model, data, frame.kind, frame.name)
         moved = float(np.linalg.norm(position - np.array(frame.position)))
@@ -38,12 +45,8 @@ def test_grippers_and_head_eyes_stay_where_the_task_scenes_expect_them() -> None
 
 
 def test_bimanual_kneels_on_the_hind_shins_with_the_centre_of_mass_over_them() -> None:
-    model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
-    data = mujoco.MjData(model)
-    robot = LocoManRobot(model, data)
-    robot.reset("bimanual")
-    for _ in range(400):
-        robot.step()
+    robot = _settled_bimanual()
+    model, data = robot.model, robot.data
     lay = robot.layout
     front, hind = data.site_xpos[lay.foot_sites[:2]], data.site_xpos[lay.foot_sites[2:]]
     knees = data.site_xpos[lay.knee_sites[2:]]
