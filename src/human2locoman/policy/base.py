@@ -11,7 +11,7 @@ import dataclasses
 import types
 import typing
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal, Self
 
 import numpy as np
@@ -22,18 +22,28 @@ from torch import Tensor, nn
 from human2locoman.data.representation import encode_mask, learning_dim
 from human2locoman.embodiments import Embodiment, Modalities
 from human2locoman.errors import ConfigError
-from human2locoman.policy.layers import BackboneNorm
+from human2locoman.policy.layers import BackboneName, BackboneNorm, ImageFeatures
 
 PARAMETER_GROUPS = ("trunk", "tokenizers", "detokenizers")
 LossKind = Literal["l1", "smooth_l1"]
 
 
+def _conv_widths() -> tuple[int, ...]:
+    return (32, 32, 64, 64)
+
+
 @dataclass
 class PolicyConfig:
-    """Options every policy has: the action loss and the image backbone."""
+    """Options every policy has: the action loss and the image encoder.
+
+    ``backbone``: ``resnet18`` (the paper's) or ``conv``, the CPU scale's small CNN (``layers.ConvFeatures``,
+    one 3x3 convolution per entry of ``conv_widths``, output stride 8).
+    """
 
     loss: LossKind = "l1"
     smooth_l1_beta: float = 0.05
+    backbone: BackboneName = "resnet18"
+    conv_widths: tuple[int, ...] = field(default_factory=_conv_widths)
     backbone_norm: BackboneNorm = "batch"
     pretrained_backbone: str | None = None
     channels_last: bool = False
@@ -42,10 +52,26 @@ class PolicyConfig:
         if self.loss not in ("l1", "smooth_l1"):
             raise ConfigError(f"policy.loss must be 'l1' or 'smooth_l1', got {self.loss!r}")
         _require(self.smooth_l1_beta > 0, "smooth_l1_beta", "must be > 0")
+        if self.backbone not in ("resnet18", "conv"):
+            raise ConfigError(f"policy.backbone must be 'resnet18' or 'conv', got {self.backbone!r}")
+        widths = self.conv_widths
+        _require(
+            isinstance(widths, tuple) and len(widths) >= 3 and all(isinstance(w, int) and w >= 1 for w in widths),
+            "conv_widths",
+            f"must be at least 3 positive integers, got {widths!r}",
+        )
+        if self.pretrained_backbone is not None and self.backbone != "resnet18":
+            raise ConfigError("policy.pretrained_backbone is a ResNet-18 state dict: it needs backbone 'resnet18'")
         if self.backbone_norm not in ("group", "batch", "frozen_batch"):
             raise ConfigError(f"policy.backbone_norm must be group, batch or frozen_batch, got {self.backbone_norm!r}")
         if self.pretrained_backbone is not None and self.backbone_norm == "group":
             raise ConfigError("policy.pretrained_backbone needs backbone_norm 'batch' or 'frozen_batch' (torchvision)")
+
+    def image_features(self, dim: int) -> ImageFeatures:
+        """This config's image encoder with a projection to width ``dim``: ``(B, 3, H, W)`` -> ``(B, N, dim)``."""
+        return ImageFeatures(
+            dim, self.backbone_norm, self.pretrained_backbone, self.channels_last, self.backbone, self.conv_widths
+        )
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any]) -> Self:

@@ -19,7 +19,10 @@ from torch.nn.utils.fusion import fuse_conv_bn_weights
 from human2locoman.errors import ConfigError, DataError
 
 BackboneNorm = Literal["group", "batch", "frozen_batch"]
+BackboneName = Literal["resnet18", "conv"]
 RESNET18_CHANNELS = 512
+CONV_STRIDED_LAYERS = 3
+"""The small CNN's first three layers halve the resolution (output stride 8)."""
 
 
 class MLP(nn.Sequential):
@@ -166,29 +169,82 @@ def _load_state_dict(path: Path) -> dict[str, Tensor]:
     return state
 
 
-class ImageFeatures(nn.Module):
-    """ResNet-18 feature map as tokens with a 2D sine position code: ``(B, 3, H, W)`` -> ``(B, h*w, C)``.
+class ConvFeatures(nn.Sequential):
+    """A small CNN, the CPU-scale image encoder: ``(B, 3, H, W)`` -> ``(B, widths[-1], ceil(H/8), ceil(W/8))``.
 
-    A 1x1 convolution projects the 512 channels to the hidden width ``C``. ``channels_last`` runs the
+    One 3x3 convolution per width, each followed by the norm and a ReLU; the first three have stride 2.
+    """
+
+    def __init__(self, widths: Sequence[int], norm: BackboneNorm) -> None:
+        if len(widths) < CONV_STRIDED_LAYERS or any(w < 1 for w in widths):
+            raise ConfigError(f"policy.conv_widths must be >= {CONV_STRIDED_LAYERS} positive widths, got {widths}")
+        make_norm = _norm_layer(norm)
+        layers: list[nn.Module] = []
+        for i, width in enumerate(widths):
+            stride = 2 if i < CONV_STRIDED_LAYERS else 1
+            in_channels = 3 if i == 0 else widths[i - 1]
+            layers += [nn.Conv2d(in_channels, width, 3, stride, padding=1, bias=False), make_norm(width), nn.ReLU()]
+        super().__init__(*layers)
+        self.channels = widths[-1]
+
+    def fold_batchnorm(self) -> None:
+        """Fold every eval-mode BatchNorm into the convolution before it, in place (inference only)."""
+        from torchvision.ops import FrozenBatchNorm2d
+
+        if self.training:
+            raise RuntimeError("fold_batchnorm needs the backbone in eval mode (it uses the running statistics)")
+        for index in range(1, len(self), 3):
+            norm, conv = self[index], typing.cast(nn.Conv2d, self[index - 1])
+            if isinstance(norm, nn.BatchNorm2d | FrozenBatchNorm2d):
+                mean, var = typing.cast(Tensor, norm.running_mean), typing.cast(Tensor, norm.running_var)
+                conv.weight, conv.bias = fuse_conv_bn_weights(
+                    conv.weight, conv.bias, mean, var, norm.eps, norm.weight, norm.bias
+                )
+                self[index] = nn.Identity()
+
+
+def image_backbone(
+    name: BackboneName, norm: BackboneNorm, pretrained: str | None, conv_widths: Sequence[int]
+) -> tuple[nn.Module, int]:
+    """The image encoder ``name`` and its output channels: ResNet-18 (the paper's) or the small CNN."""
+    if name == "conv":
+        if pretrained is not None:
+            raise ConfigError("policy.pretrained_backbone is a ResNet-18 state dict: it needs backbone 'resnet18'")
+        return ConvFeatures(conv_widths, norm), conv_widths[-1]
+    return resnet18_features(norm, pretrained), RESNET18_CHANNELS
+
+
+class ImageFeatures(nn.Module):
+    """An image encoder's feature map as tokens with a 2D sine position code: ``(B, 3, H, W)`` -> ``(B, h*w, C)``.
+
+    A 1x1 convolution projects the backbone's channels to the hidden width ``C``. ``channels_last`` runs the
     convolutions in NHWC memory format (faster on CPU and tensor cores).
     """
 
-    def __init__(self, dim: int, norm: BackboneNorm, pretrained: str | None, channels_last: bool) -> None:
+    def __init__(
+        self,
+        dim: int,
+        norm: BackboneNorm,
+        pretrained: str | None,
+        channels_last: bool,
+        backbone: BackboneName = "resnet18",
+        conv_widths: Sequence[int] = (),
+    ) -> None:
         super().__init__()
-        self.backbone = resnet18_features(norm, pretrained)
-        self.project = nn.Conv2d(RESNET18_CHANNELS, dim, kernel_size=1)
+        self.backbone, channels = image_backbone(backbone, norm, pretrained, conv_widths)
+        self.project = nn.Conv2d(channels, dim, kernel_size=1)
         self.channels_last = channels_last
         if channels_last:
             self.to(memory_format=torch.channels_last)
 
     def feature_map(self, images: Tensor) -> Tensor:
-        """``(B, 3, H, W)`` -> backbone output ``(B, 512, h, w)``."""
+        """``(B, 3, H, W)`` -> backbone output ``(B, channels, h, w)``."""
         if self.channels_last:
             images = images.contiguous(memory_format=torch.channels_last)
         return self.backbone(images)
 
     def tokens(self, feature_map: Tensor) -> Tensor:
-        """``(B, 512, h, w)`` -> projected tokens with position code ``(B, h*w, C)``."""
+        """``(B, channels, h, w)`` -> projected tokens with position code ``(B, h*w, C)``."""
         projected = self.project(feature_map)
         _, dim, height, width = projected.shape
         position = sine_position_2d(height, width, dim, projected.device).to(projected.dtype)
@@ -238,24 +294,16 @@ class ChunkHead(nn.Module):
 class ImageTokenizer(nn.Module):
     """Camera views -> ``num_tokens`` tokens: ``[(B, 3, H_i, W_i)] * views`` -> ``(B, num_tokens, C)``.
 
-    One ResNet-18 (finetuned) encodes every view it is given; each view's tokens get a learned view
-    embedding; learned queries cross-attend to all of them (``cross_attn``).
+    One image encoder (``features``, finetuned) encodes every view it is given; each view's tokens get a
+    learned view embedding; learned queries cross-attend to all of them (``cross_attn``).
     """
 
     def __init__(
-        self,
-        num_views: int,
-        num_tokens: int,
-        dim: int,
-        heads: int,
-        head_dim: int,
+        self, features: ImageFeatures, num_views: int, num_tokens: int, dim: int, heads: int, head_dim: int,
         dropout: float,
-        norm: BackboneNorm,
-        pretrained: str | None,
-        channels_last: bool,
-    ) -> None:
+    ) -> None:  # fmt: skip
         super().__init__()
-        self.features = ImageFeatures(dim, norm, pretrained, channels_last)
+        self.features = features
         self.view_embedding = nn.Parameter(torch.zeros(num_views, dim))
         self.cross_attn = TokenPool(num_tokens, dim, dim, heads, head_dim, dropout)
 

@@ -24,7 +24,7 @@ from torch import Tensor, nn
 from human2locoman.embodiments import Embodiment
 from human2locoman.policy.base import Policy
 from human2locoman.policy.hit.config import HITConfig
-from human2locoman.policy.layers import ImageFeatures, sine_position_2d, transformer_encoder
+from human2locoman.policy.layers import sine_position_2d, transformer_encoder
 from human2locoman.policy.registry import register_policy
 
 
@@ -33,9 +33,7 @@ class ImageEncoder(nn.Module):
 
     def __init__(self, num_views: int, config: HITConfig) -> None:
         super().__init__()
-        self.features = ImageFeatures(
-            config.hidden_dim, config.backbone_norm, config.pretrained_backbone, config.channels_last
-        )
+        self.features = config.image_features(config.hidden_dim)
         self.view_embedding = nn.Parameter(torch.zeros(num_views, config.hidden_dim))
 
     def forward(self, images: Sequence[Tensor]) -> tuple[Tensor, Tensor]:

@@ -18,11 +18,10 @@ from human2locoman.policy.base import Policy
 from human2locoman.policy.hpt.config import HPTConfig
 from human2locoman.policy.layers import (
     MLP,
-    RESNET18_CHANNELS,
     ChunkHead,
     ProprioTokenizer,
     TokenPool,
-    resnet18_features,
+    image_backbone,
     sine_position_2d,
     transformer_encoder,
 )
@@ -30,13 +29,13 @@ from human2locoman.policy.registry import register_policy
 
 
 class ImageStem(nn.Module):
-    """Frozen feature maps of the views -> ``num_tokens`` tokens: ``[(B, 512, h, w)]`` -> ``(B, T, C)``."""
+    """Frozen feature maps of the views -> ``num_tokens`` tokens: ``[(B, channels, h, w)]`` -> ``(B, T, C)``."""
 
-    def __init__(self, num_views: int, config: HPTConfig) -> None:
+    def __init__(self, num_views: int, channels: int, config: HPTConfig) -> None:
         super().__init__()
         dim = config.hidden_dim
-        self.norm = nn.LayerNorm(RESNET18_CHANNELS)
-        self.mlp = nn.Sequential(MLP(RESNET18_CHANNELS, config.stem_mlp_widths), nn.ReLU())
+        self.norm = nn.LayerNorm(channels)
+        self.mlp = nn.Sequential(MLP(channels, config.stem_mlp_widths), nn.ReLU())
         self.project = nn.Linear(config.stem_mlp_widths[-1], dim)
         self.view_embedding = nn.Parameter(torch.zeros(num_views, dim))
         self.cross_attn = TokenPool(
@@ -87,7 +86,9 @@ class HPTPolicy(Policy):
         super().__init__(config, embodiments=embodiments, image_sizes=image_sizes, chunk_size=chunk_size)
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(config.frozen_backbone_seed)
-            self.encoder = resnet18_features(config.backbone_norm, config.pretrained_backbone)
+            self.encoder, channels = image_backbone(
+                config.backbone, config.backbone_norm, config.pretrained_backbone, config.conv_widths
+            )
         self.encoder.requires_grad_(False).eval()
         if config.channels_last:
             self.encoder.to(memory_format=torch.channels_last)
@@ -96,7 +97,7 @@ class HPTPolicy(Policy):
             {
                 e.name: nn.ModuleDict(
                     {
-                        "image": ImageStem(len(e.images), config),
+                        "image": ImageStem(len(e.images), channels, config),
                         "state": ProprioTokenizer(
                             proprio_dim,
                             config.stem_mlp_widths,

@@ -42,15 +42,13 @@ def build_trunk(c: MXTConfig, num_inputs: int, num_outputs: int) -> EncoderDecod
 def build_image_tokenizer(c: MXTConfig, views: int, num_tokens: int) -> ImageTokenizer:
     """``views`` camera views -> ``(B, num_tokens, C)``, with ``c``'s backbone and cross-attention."""
     return ImageTokenizer(
+        c.image_features(c.hidden_dim),
         views,
         num_tokens,
         c.hidden_dim,
         c.tokenizer_heads,
         c.tokenizer_head_dim,
         c.tokenizer_dropout,
-        c.backbone_norm,
-        c.pretrained_backbone,
-        c.channels_last,
     )
 
 
