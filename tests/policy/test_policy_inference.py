@@ -140,3 +140,17 @@ def test_from_checkpoint_matches_the_policy_it_saved(tmp_path: Path, make_policy
     observation = _observation(np.random.default_rng(5))
     for modality, values in direct.predict_chunk(observation).items():
         np.testing.assert_allclose(loaded.predict_chunk(observation)[modality], values, atol=1e-6)
+
+
+def test_relative_actions_get_the_observation_added_back(make_policy: Callable) -> None:
+    policy = make_policy("mxt", [NAME])
+    statistics = _statistics()
+    absolute = InferencePolicy(policy, statistics, NAME, IMAGE_SIZES)
+    relative = InferencePolicy(policy, statistics, NAME, IMAGE_SIZES, relative_actions=("eef",))
+    observation = _observation(np.random.default_rng(3))
+    got, plain = relative.predict_chunk(observation), absolute.predict_chunk(observation)
+    np.testing.assert_array_equal(got["gripper"], plain["gripper"])
+    right_xyz = slice(0, 3)  # positions add exactly; rotations add in rot6d, before the Gram-Schmidt of decode
+    expected = plain["eef"][:, right_xyz] + observation["proprio"]["eef"][right_xyz]
+    np.testing.assert_allclose(got["eef"][:, right_xyz], expected, atol=1e-5)
+    assert not np.allclose(got["eef"][:, 3:6], plain["eef"][:, 3:6])

@@ -7,6 +7,8 @@ streams once, in the learning representation (``data/representation.py``), toget
 * ``obs.<view>`` ``(3, H, W)`` ImageNet-normalised, only for the views the episode has;
 * ``obs.<m>`` ``(D,)`` and ``action.<m>`` ``(h, D)`` normalised, masked dims zeroed; the chunk is
   ``a[t : t + h]``, padded past the end by repeating the last action, with ``is_pad`` ``(h,)`` True there;
+  a modality of ``DataConfig.relative_actions`` is ``a[t : t + h] - o[t]``, relative to the observation
+  at the chunk's start;
 * ``mask.obs.<m>``, ``mask.action.<m>`` ``(D,)`` bool; ``episode`` (index into ``records``), ``frame`` int64.
 
 Augmentation randomness derives from ``(seed, epoch, index)`` only, through :class:`SampleKey`, so a
@@ -41,7 +43,11 @@ class DataConfig:
 
     ``image_sizes``: training resolution per view, ``(H, W)``. ``val_fraction``: share of each
     directory's episodes (per embodiment) held out, chosen with ``split_seed``. ``color_jitter`` /
-    ``random_crop``: training augmentation (see ``transforms.Augmentation``). ``cache``: ``"auto"``
+    ``random_crop`` / ``random_shift``: training augmentation (see ``transforms.Augmentation``).
+    ``relative_actions``: action modalities learned relative to the observation
+    (``representation.RELATIVE_TO``: ``action.eef - obs.eef``, ``action.body - obs.body`` in the learning
+    representation), so that every chunk starts from where the robot is; the policy runner adds the
+    observation back. ``cache``: ``"auto"``
     builds and uses decoded frame caches in ``cache_dir`` (default ``<dataset dir>/.h2l_cache``),
     ``"off"`` decodes every sample. ``skip_bad``: skip unreadable episodes with a warning.
     ``dataset_weights``: one weight per directory, the share of samples drawn from it (default:
@@ -56,6 +62,8 @@ class DataConfig:
     split_seed: int = 0
     color_jitter: float = 0.0
     random_crop: float | None = None
+    random_shift: int = 0
+    relative_actions: tuple[str, ...] = ()
     cache: Literal["auto", "off"] = "auto"
     cache_dir: Path | None = None
     skip_bad: bool = False
@@ -84,11 +92,12 @@ class DataConfig:
                 raise ConfigError(f"data.dataset_weights must be positive numbers, got {list(self.dataset_weights)}")
         if not self.std_floor > 0.0:
             raise ConfigError(f"data.std_floor must be positive, got {self.std_floor}")
-        Augmentation(color_jitter=self.color_jitter, random_crop=self.random_crop)
+        self.relative_actions = representation.check_relative(self.relative_actions)
+        Augmentation(self.color_jitter, self.random_crop, self.random_shift)
 
     @property
     def augmentation(self) -> Augmentation:
-        return Augmentation(color_jitter=self.color_jitter, random_crop=self.random_crop)
+        return Augmentation(self.color_jitter, self.random_crop, self.random_shift)
 
 
 @dataclass(frozen=True)
@@ -144,6 +153,24 @@ def read_record(path: Path, directory: int, registry: Registry) -> EpisodeRecord
     return EpisodeRecord(path, directory, embodiment.name, length, views, signature, vectors, masks)
 
 
+def relative_chunks(record: EpisodeRecord, modality: str, chunk_size: int) -> np.ndarray:
+    """``(T * h, D)``: every chunk of action ``modality`` relative to the observation at its start,
+    ``a[min(t + k, T - 1)] - o[t]`` for all ``t < T``, ``k < h`` (what a relative modality is normalised on)."""
+    actions = record.vectors[f"action.{modality}"]
+    observed = record.vectors[f"obs.{representation.RELATIVE_TO[modality]}"]
+    rows = np.minimum(np.arange(record.length)[:, None] + np.arange(chunk_size)[None, :], record.length - 1)
+    return representation.to_relative(actions[rows], observed[:, None, :]).reshape(-1, actions.shape[-1])
+
+
+def statistics_vectors(record: EpisodeRecord, config: DataConfig) -> dict[str, np.ndarray]:
+    """The values the normalisation statistics are fitted on: the record's vectors, with each relative action
+    modality's chunks (:func:`relative_chunks`) instead of its absolute values."""
+    vectors = dict(record.vectors)
+    for name in config.relative_actions:
+        vectors[f"action.{name}"] = relative_chunks(record, name, config.chunk_size)
+    return vectors
+
+
 class FrameSource(Protocol):
     """Frames of one view at the training resolution."""
 
@@ -188,7 +215,10 @@ class EpisodeDataset(Dataset[dict[str, torch.Tensor]]):
         self._ends = np.cumsum(lengths)
         self._starts = self._ends - lengths
         self.keys = tuple(self.records[0].vectors)
-        self._vectors = {key: self._normalized(key, statistics) for key in self.keys}
+        self.statistics = statistics
+        self.relative = {f"action.{m}": f"obs.{representation.RELATIVE_TO[m]}" for m in config.relative_actions}
+        self._vectors = {key: self._normalized(key, statistics) for key in self.keys if key not in self.relative}
+        self._absolute = {key: self._raw(key) for key in {*self.relative, *self.relative.values()}}
         # numpy, not torch: a DataLoader worker receives the dataset pickled, and every torch tensor in it
         # travels as one shared-memory file descriptor (hundreds of episodes exceed the forkserver's limit)
         self._masks = [{key: np.array(r.masks[key], dtype=bool) for key in self.keys} for r in self.records]
@@ -197,6 +227,10 @@ class EpisodeDataset(Dataset[dict[str, torch.Tensor]]):
         """``(N_frames, D)`` float32 over all records: normalised with their embodiment's stats, masked dims 0."""
         parts = [statistics.normalize(r.embodiment, key, r.vectors[key]) * r.masks[key] for r in self.records]
         return np.ascontiguousarray(np.concatenate(parts, axis=0), dtype=np.float32)
+
+    def _raw(self, key: str) -> np.ndarray:
+        """``(N_frames, D)`` float32 over all records, not normalised (a relative chunk is formed per sample)."""
+        return np.ascontiguousarray(np.concatenate([r.vectors[key] for r in self.records], axis=0), dtype=np.float32)
 
     def __len__(self) -> int:
         return int(self._ends[-1])
@@ -234,6 +268,13 @@ class EpisodeDataset(Dataset[dict[str, torch.Tensor]]):
         steps = np.arange(t, t + self.chunk_size)
         rows = start + np.minimum(steps, length - 1)
         for key in self.keys:
+            if key in self.relative:
+                chunk = representation.to_relative(
+                    self._absolute[key][rows], self._absolute[self.relative[key]][start + t]
+                )
+                normalized = self.statistics.normalize(record.embodiment, key, chunk) * self._masks[episode][key]
+                sample[key] = torch.from_numpy(normalized.astype(np.float32))
+                continue
             values = self._vectors[key]
             sample[key] = torch.from_numpy(values[start + t].copy() if key.startswith("obs.") else values[rows])
         sample["is_pad"] = torch.from_numpy(steps >= length)

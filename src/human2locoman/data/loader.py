@@ -20,10 +20,17 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, Sampler
 
-from human2locoman.data.dataset import DataConfig, EpisodeDataset, EpisodeRecord, FrameSource, read_record
+from human2locoman.data.dataset import (
+    DataConfig,
+    EpisodeDataset,
+    EpisodeRecord,
+    FrameSource,
+    read_record,
+    statistics_vectors,
+)
 from human2locoman.data.episode import list_episodes
 from human2locoman.data.frame_cache import CachedFrames, CacheSource, DecodedFrames, open_frame_cache
-from human2locoman.data.sampler import EmbodimentBatchSampler, EmbodimentCollate, SequentialBatchSampler, seed_worker
+from human2locoman.data.sampler import EmbodimentBatchSampler, EmbodimentCollate, ValidationBatchSampler, seed_worker
 from human2locoman.data.statistics import Statistics
 from human2locoman.embodiments import Registry, default_registry
 from human2locoman.errors import ConfigError, DataError
@@ -59,11 +66,12 @@ def build_loaders(
 ) -> Loaders:
     """Training and validation loaders over the episodes of ``dirs`` (each directory one dataset).
 
-    ``embodiments`` restricts which embodiments are loaded. ``statistics`` (e.g. a checkpoint's, to
-    resume) replaces fitting them on the training split. The validation loader (None when
-    ``data.val_fraction`` leaves no episode out) runs in a fixed order without augmentation. Batches
-    and augmentation derive from ``seed`` only, so ranks with the same seed draw the same global batches
-    (slice them per rank); the frame cache is built once under a file lock when ranks start together.
+        ``embodiments`` restricts which embodiments are loaded. ``statistics`` (e.g. a checkpoint's, to
+        resume) replaces fitting them on the training split. The validation loader (None when
+        ``data.val_fraction`` leaves no episode out) runs without augmentation in a fixed order that spreads every
+    prefix of batches over all held-out episodes and time steps (``ValidationBatchSampler``). Batches
+        and augmentation derive from ``seed`` only, so ranks with the same seed draw the same global batches
+        (slice them per rank); the frame cache is built once under a file lock when ranks start together.
     """
     registry = registry or default_registry()
     if batch_size < 1 or num_workers < 0:
@@ -78,14 +86,16 @@ def build_loaders(
     records = _select([r for r in records if r.path not in bad], dirs, wanted)
     train, val = split_episodes(records, dirs, data.val_fraction, data.split_seed)
     if statistics is None:
-        statistics = Statistics.fit(((r.embodiment, r.vectors, r.masks) for r in train), std_floor=data.std_floor)
+        fitted = ((r.embodiment, statistics_vectors(r, data), r.masks) for r in train)
+        statistics = Statistics.fit(fitted, std_floor=data.std_floor)
     train_dataset = EpisodeDataset(train, statistics, data, frames, augment=True, seed=seed)
     train_sampler = EmbodimentBatchSampler(train_dataset, batch_size, seed=seed, weights=data.dataset_weights)
     train_loader = _data_loader(train_dataset, train_sampler, num_workers, seed)
     val_dataset = val_loader = None
     if val:
         val_dataset = EpisodeDataset(val, statistics, data, frames, augment=False, seed=seed)
-        val_loader = _data_loader(val_dataset, SequentialBatchSampler(val_dataset, batch_size), num_workers, seed)
+        val_sampler = ValidationBatchSampler(val_dataset, batch_size, data.split_seed)
+        val_loader = _data_loader(val_dataset, val_sampler, num_workers, seed)
     return Loaders(train_loader, val_loader, statistics, train_dataset.embodiments, train_dataset, val_dataset)
 
 

@@ -97,6 +97,33 @@ class SequentialBatchSampler(Sampler[list[int]]):
         return iter(self._batches)
 
 
+class ValidationBatchSampler(Sampler[list[int]]):
+    """Validation batches drawn across every held-out episode and time step: each embodiment's samples in
+    an order shuffled by ``seed``, cut into batches of ``batch_size``, the embodiments' batches interleaved.
+
+    The first ``n`` batches are thus a seeded random subset of all validation frames of every embodiment
+    (a validation budget of ``n`` batches sees all episodes, not the first frames of one); all batches
+    together are every sample once.
+    """
+
+    def __init__(self, dataset: EpisodeDataset, batch_size: int, seed: int = 0) -> None:
+        if batch_size < 1:
+            raise ConfigError(f"batch_size must be a positive integer, got {batch_size}")
+        rng = np.random.default_rng([seed, 0x7A1])
+        per_embodiment = []
+        for indices in _embodiment_indices(dataset).values():
+            order = rng.permutation(indices)
+            per_embodiment.append([order[i : i + batch_size].tolist() for i in range(0, len(order), batch_size)])
+        rounds = max(len(batches) for batches in per_embodiment)
+        self._batches = [b[i] for i in range(rounds) for b in per_embodiment if i < len(b)]
+
+    def __len__(self) -> int:
+        return len(self._batches)
+
+    def __iter__(self) -> Iterator[list[int]]:
+        return iter(self._batches)
+
+
 class EmbodimentCollate:
     """Samples -> ``{embodiment: {key: (B, ...)}}``, grouping by each sample's episode's embodiment."""
 

@@ -1,4 +1,4 @@
-"""Image transforms of the training pipeline: resize, ImageNet normalisation, colour jitter, random crop.
+"""Image transforms of the training pipeline: resize, ImageNet normalisation, colour jitter, random crop and shift.
 
 Frames are ``(H, W, 3)`` uint8 RGB until :func:`normalize_image` turns them into the model's
 ``(3, H, W)`` float32 input. Augmentations draw their parameters from a caller-supplied
@@ -53,26 +53,33 @@ class Augmentation:
 
     ``color_jitter`` s: brightness, contrast and saturation each scaled by a factor drawn from
     ``U[1 - s, 1 + s]`` (0 = off). ``random_crop`` r: a random window of ``r`` times the height and
-    width, resized back to the frame size (None = off).
+    width, resized back to the frame size (None = off). ``random_shift`` p: the frame padded by ``p``
+    pixels (edges repeated) and cut back to its size at a random offset, i.e. shifted by up to ``p``
+    pixels each way (DrQ's augmentation; 0 = off).
     """
 
     color_jitter: float = 0.0
     random_crop: float | None = None
+    random_shift: int = 0
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.color_jitter < 1.0:
             raise ConfigError(f"color_jitter must be in [0, 1), got {self.color_jitter}")
         if self.random_crop is not None and not 0.0 < self.random_crop < 1.0:
             raise ConfigError(f"random_crop must be a ratio in (0, 1) or null, got {self.random_crop}")
+        if not isinstance(self.random_shift, int) or isinstance(self.random_shift, bool) or self.random_shift < 0:
+            raise ConfigError(f"random_shift must be a non-negative number of pixels, got {self.random_shift!r}")
 
     @property
     def enabled(self) -> bool:
-        return self.color_jitter > 0.0 or self.random_crop is not None
+        return self.color_jitter > 0.0 or self.random_crop is not None or self.random_shift > 0
 
     def __call__(self, frame: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """``(H, W, 3)`` uint8 -> ``(H, W, 3)`` float32 in 0..255, same size."""
         if self.random_crop is not None:
             frame = _random_crop(frame, self.random_crop, rng)
+        if self.random_shift > 0:
+            frame = _random_shift(frame, self.random_shift, rng)
         image = frame.astype(np.float32)
         if self.color_jitter > 0.0:
             image = _color_jitter(image, self.color_jitter, rng)
@@ -86,6 +93,13 @@ def _random_crop(frame: np.ndarray, ratio: float, rng: np.random.Generator) -> n
     left = int(rng.integers(0, width - crop_w + 1))
     window = np.ascontiguousarray(frame[top : top + crop_h, left : left + crop_w])
     return np.asarray(cv2.resize(window, (width, height), interpolation=cv2.INTER_LINEAR))
+
+
+def _random_shift(frame: np.ndarray, pad: int, rng: np.random.Generator) -> np.ndarray:
+    height, width = frame.shape[:2]
+    padded = np.pad(frame, ((pad, pad), (pad, pad), (0, 0)), mode="edge")
+    top, left = (int(v) for v in rng.integers(0, 2 * pad + 1, size=2))
+    return padded[top : top + height, left : left + width]
 
 
 def _color_jitter(image: np.ndarray, strength: float, rng: np.random.Generator) -> np.ndarray:

@@ -32,10 +32,17 @@ def load_inference(
     import torch
 
     from human2locoman.policy.base import Policy
-    from human2locoman.training.checkpoint import image_sizes_of, load_policy, statistics_of
+    from human2locoman.training.checkpoint import image_sizes_of, load_policy, relative_actions_of, statistics_of
 
     if threads is not None:
         torch.set_num_threads(threads)
     policy, meta = load_policy(checkpoint, device=device)
     assert isinstance(policy, Policy), "the policy registry builds Policy modules"
-    return InferencePolicy(policy, statistics_of(meta), embodiment, image_sizes_of(meta), device)
+    return InferencePolicy(
+        policy,
+        statistics_of(meta),
+        embodiment,
+        image_sizes_of(meta),
+        device,
+        relative_actions=relative_actions_of(meta),
+    )

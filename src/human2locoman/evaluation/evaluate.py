@@ -216,7 +216,7 @@ def validation_loss(path: Path, data_dir: Path, mode: str) -> float:
     from human2locoman.data.loader import load_records
     from human2locoman.data.sampler import EmbodimentCollate, SequentialBatchSampler
     from human2locoman.embodiments import default_registry
-    from human2locoman.training.checkpoint import image_sizes_of, load_policy, statistics_of
+    from human2locoman.training.checkpoint import image_sizes_of, load_policy, relative_actions_of, statistics_of
 
     check_checkpoint(path, mode)
     policy, meta = load_policy(path)
@@ -225,7 +225,8 @@ def validation_loss(path: Path, data_dir: Path, mode: str) -> float:
     if not records:
         raise DataError(data_dir, f"--val-data: no episodes of {path}'s embodiments {sorted(meta.embodiments)}")
     sizes = image_sizes_of(meta)
-    data = DataConfig(chunk_size=int(meta.chunk_size), image_sizes=dict(sizes), cache="off")
+    relative = relative_actions_of(meta)
+    data = DataConfig(chunk_size=int(meta.chunk_size), image_sizes=dict(sizes), relative_actions=relative, cache="off")
     frames = {view: DecodedFrames(view, sizes[view], registry) for view in {v for r in records for v in r.views}}
     dataset = EpisodeDataset(records, statistics_of(meta), data, frames)
     batch_size = int(meta.train_config.get("batch_size", 16))

@@ -2,12 +2,13 @@
 
 It reuses the dataset's preprocessing exactly: ``data.transforms.resize`` + ``normalize_image`` for
 images, ``data.representation.encode`` + ``Statistics.normalize`` (masked dims zeroed) for proprio;
-and the inverse for actions: ``Statistics.denormalize`` + ``representation.decode``.
+and the inverse for actions: ``Statistics.denormalize``, the observation added back to an action learned
+relative to it (``representation.from_relative``), ``representation.decode``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, cast
 
@@ -32,7 +33,8 @@ class InferencePolicy:
     unimanual robot's idle arm) are 0. The model that runs is an eval-mode copy of ``policy`` on
     ``device`` with its BatchNorm folded into the convolutions (``policy.optimize.inference_copy``);
     ``bf16`` runs its ResNet-18 backbones in bfloat16, the rest in float32. ``policy`` itself is left
-    as it is. Frames already at the model's image size are not resized.
+    as it is. Frames already at the model's image size are not resized. ``relative_actions``: the action
+    modalities the policy predicts relative to the observation (the training run's ``data.relative_actions``).
     """
 
     def __init__(
@@ -43,8 +45,10 @@ class InferencePolicy:
         image_sizes: Mapping[str, tuple[int, int]],
         device: str | torch.device = "cpu",
         bf16: bool = False,
+        relative_actions: Sequence[str] = (),
     ) -> None:
         policy.check_embodiment(embodiment)
+        self.relative_actions = representation.check_relative(relative_actions)
         self.policy = inference_copy(policy, device, bf16)
         self.statistics = statistics
         self.embodiment = policy.embodiments[embodiment]
@@ -73,13 +77,20 @@ class InferencePolicy:
 
         policy, meta = checkpoint.load_policy(directory, device)
         statistics = checkpoint.statistics_of(meta)
-        return cls(cast(Policy, policy), statistics, embodiment, checkpoint.image_sizes_of(meta), device, bf16)
+        sizes, relative = checkpoint.image_sizes_of(meta), checkpoint.relative_actions_of(meta)
+        return cls(cast(Policy, policy), statistics, embodiment, sizes, device, bf16, relative)
 
     def preprocess(self, observation: Observation) -> dict[str, torch.Tensor]:
         """Raw observation -> a batch of one in the dataset's sample format, on the device."""
+        return self._prepare(observation)[0]
+
+    def _prepare(self, observation: Observation) -> tuple[dict[str, torch.Tensor], dict[str, np.ndarray]]:
+        """The batch of one, and each proprio modality in the learning representation ``(D,)`` (masked, not
+        normalised)."""
         images = _section(observation, "images")
         proprio = _section(observation, "proprio")
         obs: dict[str, np.ndarray] = {}
+        observed: dict[str, np.ndarray] = {}
         for view in self.views:
             frame = np.asarray(_entry(images, "images", view))
             if frame.ndim != 3 or frame.shape[2] != 3 or frame.dtype != np.uint8:
@@ -99,19 +110,30 @@ class InferencePolicy:
                 raise DataError("observation", "holds NaN or inf in a used dimension", f"proprio/{layout.name}")
             normalized = self.statistics.normalize(self.embodiment.name, f"obs.{layout.name}", learned)
             obs[f"obs.{layout.name}"] = np.where(mask, normalized, 0.0).astype(np.float32)
-        return {k: torch.from_numpy(v).unsqueeze(0).to(self.device) for k, v in obs.items()}
+            observed[layout.name] = np.where(mask, learned, 0.0)
+        return {k: torch.from_numpy(v).unsqueeze(0).to(self.device) for k, v in obs.items()}, observed
 
     @torch.inference_mode()
     def predict_chunk(self, observation: Observation) -> dict[str, np.ndarray]:
         """``{modality: (h, raw_dim)}`` float64 in physical units (xyz + rpy per pose block)."""
-        batch = self.preprocess(observation)
+        batch, observed = self._prepare(observation)
         predictions = self.policy.predict(self.embodiment.name, batch)
-        return {m: self.postprocess(m, p[0].float().cpu().numpy()) for m, p in predictions.items()}
+        return {m: self.postprocess(m, p[0].float().cpu().numpy(), observed) for m, p in predictions.items()}
 
-    def postprocess(self, modality: str, normalized: np.ndarray) -> np.ndarray:
-        """``(h, D_learn)`` normalised -> ``(h, raw_dim)`` physical, unused raw dims 0."""
+    def postprocess(
+        self, modality: str, normalized: np.ndarray, observed: Mapping[str, np.ndarray] | None = None
+    ) -> np.ndarray:
+        """``(h, D_learn)`` normalised -> ``(h, raw_dim)`` physical, unused raw dims 0.
+
+        ``observed``: the observation's proprio in the learning representation, needed where ``modality`` is
+        predicted relative to it.
+        """
         layout = self.embodiment.modalities.action_layout(modality)
         learned = self.statistics.denormalize(self.embodiment.name, f"action.{modality}", normalized)
+        if modality in self.relative_actions:
+            if observed is None:
+                raise ValueError(f"postprocess: '{modality}' is relative to the observation, which was not given")
+            learned = representation.from_relative(learned, observed[representation.RELATIVE_TO[modality]])
         raw = representation.decode(layout, learned)
         return np.where(self.embodiment.action_masks[modality], raw, 0.0)
 

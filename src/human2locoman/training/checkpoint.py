@@ -255,6 +255,13 @@ def image_sizes_of(meta: CheckpointMeta) -> dict[str, tuple[int, int]]:
     return {view: (int(hw[0]), int(hw[1])) for view, hw in meta.image_sizes.items()}
 
 
+def relative_actions_of(meta: CheckpointMeta) -> tuple[str, ...]:
+    """The action modalities the policy predicts relative to the observation (its ``data.relative_actions``)."""
+    from human2locoman.data.representation import check_relative
+
+    return check_relative(meta.train_config.get("data", {}).get("relative_actions", ()))
+
+
 def embodiment_specs(embodiments: Sequence[Embodiment]) -> dict[str, dict[str, Any]]:
     return {e.name: e.to_dict() for e in embodiments}
 
