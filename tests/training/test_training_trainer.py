@@ -175,3 +175,32 @@ def test_grad_clip_bounds_the_global_gradient_norm(tmp_path: Path, clip: float |
     assert model.weight.grad is not None
     assert float(model.weight.grad.norm()) == pytest.approx(norm, rel=1e-5)
     torch.testing.assert_close(model.weight.detach(), start - 0.1 * model.weight.grad)
+
+
+def test_warmup_and_cosine_schedule() -> None:
+    from human2locoman.training.config import OptimizerConfig
+
+    cosine = OptimizerConfig(lr=1e-3, schedule="cosine", warmup_steps=10)
+    rates = [cosine.lr_at(step, 110) for step in range(110)]
+    assert rates[0] == pytest.approx(1e-4) and rates[9] == pytest.approx(1e-3)
+    assert all(a <= b for a, b in zip(rates[:10], rates[1:10], strict=False))
+    assert all(a >= b for a, b in zip(rates[10:], rates[11:], strict=False))
+    assert rates[60] == pytest.approx(0.5e-3) and rates[-1] < 1e-6
+    constant = OptimizerConfig(lr=1e-3)
+    assert {constant.lr_at(step, 50) for step in range(50)} == {1e-3}
+
+
+def test_schedule_reaches_the_optimizer_and_resume_keeps_it(tmp_path: Path) -> None:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    data = make_dataset(tmp_path, "locoman_unimanual_right", episodes=2, length=8)
+    schedule = {"lr": 1e-3, "schedule": "cosine", "warmup_steps": 2}
+    config = tiny_config(steps=8, optimizer=schedule, log_every=1, checkpoint_every=2, keep_checkpoints=True)
+    Trainer(config, [data], tmp_path / "run", progress=False).fit()
+    events = EventAccumulator(str(tmp_path / "run" / "tensorboard"))
+    events.Reload()
+    logged = [e.value for e in events.Scalars("train/lr")]
+    assert logged == pytest.approx([config.optimizer.lr_at(s, 8) for s in range(8)])
+    kept = sorted(p.name for p in (tmp_path / "run" / "checkpoints").glob("step_*"))
+    assert kept == ["step_000002", "step_000004", "step_000006", "step_000008"]
+    assert ckpt.read_meta(tmp_path / "run" / "checkpoints" / "step_000004").step == 4

@@ -21,6 +21,7 @@ import yaml
 from human2locoman.errors import ConfigError
 
 Precision = Literal["auto", "fp32", "bf16"]
+Schedule = Literal["constant", "cosine"]
 Device = Literal["auto", "cpu", "cuda"]
 InitMode = Literal["trunk", "trunk+tokenizer_attention"]
 
@@ -58,13 +59,32 @@ class ModelConfig:
 
 @dataclass
 class OptimizerConfig:
-    """AdamW with a constant learning rate; ``grad_clip`` is a max global gradient norm (None = off)."""
+    """AdamW; ``grad_clip`` is a max global gradient norm (None = off).
+
+    The learning rate rises linearly over ``warmup_steps`` from ``lr / warmup_steps`` to ``lr``, then stays
+    (``schedule: constant``, the paper's) or follows a half cosine down to 0 at the run's last step
+    (``cosine``); :meth:`lr_at` is the rate of each step, a pure function of the step (exact resume).
+    """
 
     lr: float = 5e-5
     weight_decay: float = 1e-4
     grad_clip: float | None = None
+    schedule: Schedule = "constant"
+    warmup_steps: int = 0
+
+    def lr_at(self, step: int, total_steps: int) -> float:
+        """The learning rate of step ``step`` (0-based) of a ``total_steps`` run."""
+        if step < self.warmup_steps:
+            return self.lr * (step + 1) / self.warmup_steps
+        if self.schedule == "constant":
+            return self.lr
+        decay_steps = max(total_steps - self.warmup_steps, 1)
+        progress = min((step - self.warmup_steps) / decay_steps, 1.0)
+        return self.lr * 0.5 * (1.0 + math.cos(math.pi * progress))
 
     def __post_init__(self) -> None:
+        _check_choice("optimizer.schedule", self.schedule, typing.get_args(Schedule))
+        _check_positive("optimizer.warmup_steps", self.warmup_steps, allow_zero=True)
         _check_float("optimizer.lr", self.lr, 0.0)
         if self.lr <= 0:
             raise ConfigError(f"optimizer.lr must be positive, got {self.lr!r}")
@@ -102,8 +122,10 @@ class TrainConfig:
     one embodiment per batch drawn by the data's sampler.
     ``trunk_dropout`` and ``channels_last`` are written into the policy config (``trunk_dropout``, or
     ``dropout`` for a policy without one, e.g. HIT). ``precision`` ``auto`` = bf16 autocast where the
-    hardware has native bf16, else fp32. Intervals are in steps;
-    ``eval_batches`` fixes the validation subset (the first N validation batches).
+    hardware has native bf16, else fp32. ``keep_checkpoints`` keeps a checkpoint of every ``checkpoint_every``
+    step beside ``last`` (for learning curves and choosing by closed-loop success). Intervals are in steps;
+    ``eval_batches`` fixes the validation subset (the first N validation batches, drawn across every held-out
+    episode and time step).
     """
 
     model: ModelConfig = field(default_factory=ModelConfig)
@@ -119,6 +141,7 @@ class TrainConfig:
     eval_every: int = 1000
     eval_batches: int = 8
     checkpoint_every: int = 1000
+    keep_checkpoints: bool = False
     log_every: int = 20
     precision: Precision = "fp32"
     channels_last: bool = False
@@ -145,7 +168,7 @@ class TrainConfig:
             raise ConfigError(f"seed must be an integer, got {self.seed!r}")
         _check_choice("precision", self.precision, typing.get_args(Precision))
         _check_choice("device", self.device, typing.get_args(Device))
-        for name in ("channels_last", "cotrain"):
+        for name in ("channels_last", "cotrain", "keep_checkpoints"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} must be true or false, got {getattr(self, name)!r}")
 

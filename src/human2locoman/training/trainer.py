@@ -51,6 +51,11 @@ INJECTED_MODEL_KEYS = ("trunk_dropout", "dropout", "channels_last")
 Batch = dict[str, dict[str, Tensor]]
 
 
+def step_checkpoint(step: int) -> str:
+    """The name of the checkpoint kept at ``step`` (``keep_checkpoints``): ``step_000500``."""
+    return f"step_{step:06d}"
+
+
 class TrainingDivergedError(UserError):
     """The loss became NaN or Inf; the last good checkpoint is kept."""
 
@@ -188,8 +193,9 @@ def _seed_everything(seed: int) -> None:
 class Trainer:
     """Builds data, policy and optimizer from a ``TrainConfig`` and runs the loop.
 
-    ``run_dir`` receives ``checkpoints/last``, ``checkpoints/best`` and ``tensorboard/``. ``resume``
-    continues from ``checkpoints/last`` (model, optimizer, step, RNG states).
+    ``run_dir`` receives ``checkpoints/last``, ``checkpoints/best`` (lowest validation loss), with
+    ``keep_checkpoints`` also ``checkpoints/step_<n>`` at every checkpoint step (weights only), and
+    ``tensorboard/``. ``resume`` continues from ``checkpoints/last`` (model, optimizer, step, RNG states).
     """
 
     def __init__(
@@ -336,6 +342,8 @@ class Trainer:
                 f"batch {c.batch_size}, {self.precision.name} on {device}, {context.world_size} process(es)"
             )
             for step in range(start_step, c.steps):
+                for group in optimizer.param_groups:
+                    group["lr"] = c.optimizer.lr_at(step, c.steps)
                 loss, info = self._train_step(model, optimizer, _to_device(next(batches), device))
                 if not math.isfinite(loss):
                     self._diverged(step, run_log)
@@ -355,6 +363,8 @@ class Trainer:
                     window_start, window_steps = time.perf_counter(), 0
                 if done % c.checkpoint_every == 0 or done == c.steps:
                     self._save(LAST, policy, optimizer, loaders, done, result.best_val_loss, val_loss)
+                    if c.keep_checkpoints:
+                        self._save(step_checkpoint(done), policy, None, loaders, done, result.best_val_loss, val_loss)
                 run_log.advance(loss, val_loss)
         return result
 
