@@ -13,6 +13,7 @@ import numpy as np
 
 from human2locoman import atomic
 from human2locoman.evaluation.evaluate import VIDEO_DIR, EvalResult
+from human2locoman.evaluation.metrics import format_rate
 from human2locoman.evaluation.rollout import RolloutRecord
 
 JSON_FILE = "eval.json"
@@ -32,10 +33,6 @@ def write_report(result: EvalResult, out: Path) -> dict[str, Path]:
     return paths
 
 
-def _rate(value: float, count: int, total: int) -> str:
-    return f"{100.0 * value:.1f}% ({count}/{total})" if total else "-"
-
-
 def markdown_summary(result: EvalResult, plot: str | None = None) -> str:
     """The summary: SR and TS per checkpoint and split (the paper's Table II layout), validation loss,
     per-substep success, and every rollout (seed, score, why it failed, video)."""
@@ -44,8 +41,8 @@ def markdown_summary(result: EvalResult, plot: str | None = None) -> str:
         "",
         f"Base seed {result.seed}; at most {result.settings['max_steps']} steps at {result.settings['fps']:g} Hz "
         f"per rollout; {result.seconds:.0f} s wall ({result.rollouts_per_minute:.1f} rollouts/min).",
-        "Success rate SR (successes/rollouts); task score TS summed over rollouts (one point per substep, one for "
-        "the task) out of its maximum.",
+        "Success rate SR (successes/rollouts; Wilson 95 % interval); task score TS summed over rollouts (one point "
+        "per substep, one for the task) out of its maximum.",
         "",
         "| checkpoint | model | step | ID SR | ID TS | OOD SR | OOD TS | val loss |",
         "|---|---|---|---|---|---|---|---|",
@@ -55,7 +52,7 @@ def markdown_summary(result: EvalResult, plot: str | None = None) -> str:
         for split in ("id", "ood"):
             m = c.metrics[split]
             cells += [
-                _rate(m.success_rate, m.successes, m.rollouts),
+                format_rate(m.successes, m.rollouts),
                 f"{m.task_score}/{m.max_task_score}" if m.rollouts else "-",
             ]
         cells.append("-" if c.val_loss is None else f"{c.val_loss:.4f}")
@@ -65,9 +62,7 @@ def markdown_summary(result: EvalResult, plot: str | None = None) -> str:
     lines += ["| checkpoint | " + " | ".join(header) + " |", "|---" * (len(header) + 1) + "|"]
     for c in result.checkpoints:
         cells = [
-            _rate(
-                c.metrics[split].substep_success[name], c.metrics[split].substep_counts[name], c.metrics[split].rollouts
-            )
+            format_rate(c.metrics[split].substep_counts[name], c.metrics[split].rollouts)
             for split in ("id", "ood")
             for name in result.substeps
         ]

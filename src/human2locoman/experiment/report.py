@@ -12,6 +12,7 @@ from typing import Any
 
 from human2locoman import atomic
 from human2locoman.errors import DataError
+from human2locoman.evaluation.metrics import format_rate
 from human2locoman.experiment.plan import Method
 from human2locoman.experiment.run import EVAL_DIR, PLAN_FILE, RESULT_FILE, read_stage_log
 
@@ -35,9 +36,7 @@ def _method(key: str) -> Method:
 
 
 def _rate(split: dict[str, Any]) -> str:
-    return (
-        f"{100 * split['success_rate']:.0f}% ({split['successes']}/{split['rollouts']})" if split["rollouts"] else "-"
-    )
+    return format_rate(split["successes"], split["rollouts"])
 
 
 def _score(split: dict[str, Any]) -> str:
