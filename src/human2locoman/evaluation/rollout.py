@@ -169,32 +169,9 @@ class RolloutSession:
 
     def run(self, job: RolloutJob, record_frames: bool = False) -> RolloutOutcome:
         """The rollout of ``job``; ``record_frames`` renders the third-person view after every step."""
-        from human2locoman.deploy.runner import PolicyRunner, RunnerConfig
-        from human2locoman.teleop.robots import EnvRobot
-
         task, env = self._scene(SPLITS[job.split])
         policy, embodiment, chunk_size = self._policy(job.path)
-        plan = task.sample_episode(job.seed)
-        robot = EnvRobot(env, plan.object_poses)  # the env is the session's: not closed here
-        replan = self.config.replan_every or chunk_size
-        runner_config = RunnerConfig(
-            fps=self.config.fps, replan_every=replan, ensemble_decay=self.config.ensemble_decay, background=False
-        )
-        runner = PolicyRunner(policy, robot, embodiment, runner_config)
-        monitor = task.monitor()
-        frames = []
-        try:
-            runner.reset(job.seed)
-            for _ in range(self.config.max_steps):
-                runner.tick()
-                done = monitor.update(*task.conditions(env, plan))
-                if record_frames:
-                    frames.append(env.render())
-                if self.config.stop_on_success and done.all():
-                    break
-        finally:
-            runner.close()
-        return RolloutOutcome(monitor.result(), frames)
+        return closed_loop(task, env, policy, embodiment, job.seed, self.config, chunk_size, record_frames)
 
     def close(self) -> None:
         for _, env in self._scenes.values():
@@ -216,6 +193,45 @@ class RolloutSession:
         if path not in self._policies:
             self._policies[path] = load_inference(path, self.config.mode, self.config.device)
         return self._policies[path]
+
+
+def closed_loop(
+    task: Any,
+    env: Any,
+    policy: Any,
+    embodiment: Any,
+    seed: int,
+    config: RolloutConfig,
+    chunk_size: int,
+    record_frames: bool = False,
+) -> RolloutOutcome:
+    """One seeded episode of ``task`` in ``env``, driven by ``policy`` (a ``ChunkPolicy``) through a synchronous
+    ``PolicyRunner`` that re-plans every ``config.replan_every`` steps (None: ``chunk_size``), scored by the
+    task's substep monitor after every step."""
+    from human2locoman.deploy.runner import PolicyRunner, RunnerConfig
+    from human2locoman.teleop.robots import EnvRobot
+
+    plan = task.sample_episode(seed)
+    robot = EnvRobot(env, plan.object_poses)  # the env is the caller's: not closed here
+    replan = config.replan_every or chunk_size
+    runner_config = RunnerConfig(
+        fps=config.fps, replan_every=replan, ensemble_decay=config.ensemble_decay, background=False
+    )
+    runner = PolicyRunner(policy, robot, embodiment, runner_config)
+    monitor = task.monitor()
+    frames = []
+    try:
+        runner.reset(seed)
+        for _ in range(config.max_steps):
+            runner.tick()
+            done = monitor.update(*task.conditions(env, plan))
+            if record_frames:
+                frames.append(env.render())
+            if config.stop_on_success and done.all():
+                break
+    finally:
+        runner.close()
+    return RolloutOutcome(monitor.result(), frames)
 
 
 def robot_embodiment_name(mode: str) -> str:
