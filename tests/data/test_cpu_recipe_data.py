@@ -3,6 +3,7 @@ every held-out episode."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 import torch
 
 from human2locoman.data import representation
-from human2locoman.data.dataset import DataConfig, SampleKey
+from human2locoman.data.dataset import DataConfig, EpisodeDataset, SampleKey, idle_starts
 from human2locoman.data.loader import build_loaders
 from human2locoman.data.sampler import ValidationBatchSampler
 from human2locoman.data.synthetic import write_dataset
@@ -89,3 +90,22 @@ def test_shift_augmentation_is_reproducible_per_sample(tmp_path: Path) -> None:
     a = loaders(tmp_path / "robot", random_shift=2).train_dataset
     b = loaders(tmp_path / "robot", random_shift=2).train_dataset
     assert torch.equal(a[SampleKey(5, 1)]["obs.main"], b[SampleKey(5, 1)]["obs.main"])
+
+
+def test_drop_idle_skips_samples_whose_chunk_never_moves(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "robot", ROBOT, 1, 30, image_size=(16, 32), seed=0)
+    built = loaders(tmp_path / "robot")
+    record = built.train_dataset.records[0]
+    waiting = {key: value.copy() for key, value in record.vectors.items()}
+    for key in waiting:
+        if key.startswith("action."):
+            waiting[key][10:25] = waiting[key][10]  # the demonstration waits from frame 10 to 24
+    record = dataclasses.replace(record, vectors=waiting)
+    idle = idle_starts(record, 6)
+    assert idle[10:20].all() and not idle[:10].any() and not idle[20:27].any(), "chunks of 6 inside the wait only"
+    data = DataConfig(chunk_size=6, image_sizes=SIZES, drop_idle=True)
+    dataset = EpisodeDataset([record], built.statistics, data, built.train_dataset._frames)
+    frames = [dataset.locate(i)[1] for i in range(len(dataset))]
+    assert frames == np.flatnonzero(~idle).tolist() and 20 in frames and 15 not in frames
+    assert int(dataset[10]["frame"]) == 20
+    assert len(loaders(tmp_path / "robot", drop_idle=True).train_dataset) <= 30

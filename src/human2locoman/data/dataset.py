@@ -35,6 +35,10 @@ from human2locoman.errors import ConfigError, DataError
 
 DEFAULT_IMAGE_SIZES = {"main": (120, 320), "wrist": (120, 160)}
 """The quick training resolution, ``view: (H, W)``."""
+IDLE_TOLERANCE = 3e-3
+"""How far an action may move within an idle chunk (``drop_idle``; learning representation: 3 mm, 3e-3 of rot6d
+and of a gripper angle): the scripted operator's hand still drifts by about 1 mm steps through the dead-band while
+it waits."""
 
 
 @dataclass
@@ -52,6 +56,9 @@ class DataConfig:
     ``"off"`` decodes every sample. ``skip_bad``: skip unreadable episodes with a warning.
     ``dataset_weights``: one weight per directory, the share of samples drawn from it (default:
     proportional to its frames). ``std_floor``: lower bound of every normalisation std.
+    ``drop_idle``: no sample starts where the whole action chunk equals its first action within ``IDLE_TOLERANCE``
+    (the demonstration waits there): a policy shown only waiting in a state it cannot tell apart from the
+    other moments of that wait would wait there forever; the frames still feed other samples' chunks.
     ``future_images``: each sample also carries ``future.<view>``, the view's frame at the chunk's last
     step ``min(t + chunk_size - 1, T - 1)`` with the same augmentation (HIT's future-feature target).
     """
@@ -69,6 +76,7 @@ class DataConfig:
     skip_bad: bool = False
     dataset_weights: tuple[float, ...] | None = None
     std_floor: float = DEFAULT_STD_FLOOR
+    drop_idle: bool = False
     future_images: bool = False
 
     def __post_init__(self) -> None:
@@ -162,6 +170,17 @@ def relative_chunks(record: EpisodeRecord, modality: str, chunk_size: int) -> np
     return representation.to_relative(actions[rows], observed[:, None, :]).reshape(-1, actions.shape[-1])
 
 
+def idle_starts(record: EpisodeRecord, chunk_size: int) -> np.ndarray:
+    """``(T,)`` bool: frames whose chunk of every action modality stays at its first action (``IDLE_TOLERANCE``)."""
+    rows = np.minimum(np.arange(record.length)[:, None] + np.arange(chunk_size)[None, :], record.length - 1)
+    idle = np.ones(record.length, dtype=bool)
+    for key, values in record.vectors.items():
+        if key.startswith("action."):
+            moved = np.abs(values[rows] - values[:, None, :]).max(axis=(1, 2))
+            idle &= moved <= IDLE_TOLERANCE
+    return idle
+
+
 def statistics_vectors(record: EpisodeRecord, config: DataConfig) -> dict[str, np.ndarray]:
     """The values the normalisation statistics are fitted on: the record's vectors, with each relative action
     modality's chunks (:func:`relative_chunks`) instead of its absolute values."""
@@ -214,6 +233,9 @@ class EpisodeDataset(Dataset[dict[str, torch.Tensor]]):
         lengths = np.array([r.length for r in self.records], dtype=np.int64)
         self._ends = np.cumsum(lengths)
         self._starts = self._ends - lengths
+        starts = [np.flatnonzero(~idle_starts(r, config.chunk_size)) if config.drop_idle else np.arange(r.length)
+                  for r in self.records]  # fmt: skip
+        self._rows = np.concatenate([s + first for s, first in zip(starts, self._starts, strict=True)])
         self.keys = tuple(self.records[0].vectors)
         self.statistics = statistics
         self.relative = {f"action.{m}": f"obs.{representation.RELATIVE_TO[m]}" for m in config.relative_actions}
@@ -233,7 +255,7 @@ class EpisodeDataset(Dataset[dict[str, torch.Tensor]]):
         return np.ascontiguousarray(np.concatenate([r.vectors[key] for r in self.records], axis=0), dtype=np.float32)
 
     def __len__(self) -> int:
-        return int(self._ends[-1])
+        return len(self._rows)
 
     @property
     def embodiments(self) -> list[str]:
@@ -242,14 +264,15 @@ class EpisodeDataset(Dataset[dict[str, torch.Tensor]]):
 
     def sample_episodes(self) -> np.ndarray:
         """``(N,)`` int64: the record index of every sample."""
-        return np.repeat(np.arange(len(self.records)), self._ends - self._starts)
+        return np.searchsorted(self._ends, self._rows, side="right").astype(np.int64)
 
     def locate(self, index: int) -> tuple[int, int]:
         """Sample index -> ``(record index, frame t)``."""
         if not 0 <= index < len(self):
             raise IndexError(f"sample index {index} out of range 0..{len(self) - 1}")
-        episode = int(np.searchsorted(self._ends, index, side="right"))
-        return episode, index - int(self._starts[episode])
+        row = int(self._rows[index])
+        episode = int(np.searchsorted(self._ends, row, side="right"))
+        return episode, row - int(self._starts[episode])
 
     def __getitem__(self, item: int | SampleKey) -> dict[str, torch.Tensor]:
         index, epoch = (item.index, item.epoch) if isinstance(item, SampleKey) else (int(item), 0)
