@@ -43,6 +43,13 @@ def register(subparsers: Any) -> None:
     scripted.add_argument("--fps", type=float, default=30.0, help="recording rate")
     scripted.add_argument("--full-resolution", action="store_true", help="480x1280 main / 480x640 wrist images")
     scripted.add_argument("--keep-failures", action="store_true", help="keep failed demonstrations in OUT/failed")
+    scripted.add_argument(
+        "--action-noise",
+        type=float,
+        default=0.0,
+        metavar="M",
+        help="execute end-effector targets perturbed by smooth noise of M metres std, record the clean ones (DART)",
+    )
     scripted.add_argument("--raw-images", action="store_true", help="store raw frames instead of JPEG")
     scripted.add_argument("--no-progress", action="store_true", help="no progress bar")
     scripted.set_defaults(func=collect_scripted_command)
@@ -75,6 +82,7 @@ def collect_scripted_command(args: argparse.Namespace) -> int:
         fps=args.fps,
         full_resolution=args.full_resolution,
         keep_failures=args.keep_failures,
+        action_noise=args.action_noise,
         compress=not args.raw_images,
         task_config=args.task_config,
         progress=not args.no_progress,

@@ -8,7 +8,8 @@ does, while the task's substep monitor scores it.
 A dataset (:func:`collect`): seeds ``seed, seed + 1, ...`` run in worker processes; the parent alone
 writes into ``out`` (``episode_{n}.hdf5``, numbering continues after the last episode) and appends each
 tried seed to ``out/collect_log.jsonl``, so a rerun skips seeds already tried. Failed demonstrations are
-discarded unless ``keep_failures`` (then they go to ``out/failed/``).
+discarded unless ``keep_failures`` (then they go to ``out/failed/``). With ``action_noise`` the robot executes
+perturbed commands and the episode records the clean ones (:class:`CommandNoise`, DART).
 """
 
 from __future__ import annotations
@@ -37,6 +38,12 @@ DATASETS_FILE = "datasets.yaml"
 FAILED_DIR = "failed"
 MAX_TRIES_FACTOR = 3
 """At most this many seeds per requested episode are tried before giving up."""
+MAX_ACTION_NOISE = 0.05
+"""The largest ``--action-noise`` accepted, metres."""
+NOISE_CORRELATION_S = 0.5
+"""Correlation time of the command noise: slow drifts the controller follows, not jitter it filters out."""
+EEF_POSITION = {"right": slice(6, 9), "left": slice(12, 15)}
+"""Where each arm's end-effector position sits in the 20-value command."""
 
 
 @dataclass(frozen=True)
@@ -54,6 +61,7 @@ class CollectConfig:
     fps: float = 30.0
     full_resolution: bool = False
     keep_failures: bool = False
+    action_noise: float = 0.0
     compress: bool = True
     task_config: Path | None = None
     progress: bool = True
@@ -71,6 +79,33 @@ class CollectConfig:
             raise ConfigError(f"--fps must be positive, got {self.fps}")
         if self.out.exists() and not self.out.is_dir():
             raise ConfigError(f"--out {self.out}: exists and is not a directory")
+        if not (np.isfinite(self.action_noise) and 0.0 <= self.action_noise <= MAX_ACTION_NOISE):
+            raise ConfigError(f"--action-noise must be in [0, {MAX_ACTION_NOISE}] m, got {self.action_noise}")
+
+
+class CommandNoise:
+    """Smooth noise on the active end effectors' position targets (DART: the robot executes the perturbed
+    command, the episode records the operator's clean one, so a policy sees states off the nominal path
+    labelled with the way back).
+
+    Per arm, an Ornstein-Uhlenbeck process of stationary standard deviation ``std`` metres per axis and
+    correlation time ``NOISE_CORRELATION_S``, drawn from ``seed``; :meth:`__call__` perturbs one ``(20,)``
+    command per control step.
+    """
+
+    def __init__(self, std: float, arms: tuple[str, ...], fps: float, seed: int) -> None:
+        self.std, self.decay = std, float(np.exp(-1.0 / (NOISE_CORRELATION_S * fps)))
+        self.slices = [EEF_POSITION[arm] for arm in arms]
+        self.rng = np.random.default_rng([seed, 0xDA27])
+        self.state = self.rng.normal(0.0, std, size=(len(self.slices), 3))
+
+    def __call__(self, command: np.ndarray) -> np.ndarray:
+        noisy = np.array(command, dtype=np.float64)
+        for i, where in enumerate(self.slices):
+            noisy[where] += self.state[i]
+        innovation = self.std * np.sqrt(1.0 - self.decay**2)
+        self.state = self.decay * self.state + self.rng.normal(0.0, innovation, size=self.state.shape)
+        return noisy
 
 
 @dataclass
@@ -110,6 +145,9 @@ class Demonstrator:
         from human2locoman.teleop.xr import UnifiedFrame
 
         env, task, recorder = self.env, self.task, self.recorder
+        noise = None
+        if self.config.action_noise > 0.0:
+            noise = CommandNoise(self.config.action_noise, env.active_arms, self.config.fps, seed)
         plan = task.sample_episode(seed)
         robot = EnvRobot(env, plan.object_poses)
         observation = robot.reset(seed)
@@ -124,10 +162,10 @@ class Demonstrator:
         steps = int(np.ceil(operator.duration_s * self.config.fps))
         for k in range(steps):
             frame = unified.apply(operator.frame(k / self.config.fps))
-            observed = observation
-            observation = robot.step(mapper(frame), images=recorder is not None)
+            observed, command = observation, mapper(frame)
+            observation = robot.step(command if noise is None else noise(command), images=recorder is not None)
             if recorder is not None:
-                recorder.add(observed, robot.accepted_command(), frame)
+                recorder.add(observed, robot.accepted_command() if noise is None else command, frame)
             monitor.update(*task.conditions(env, plan))
         result = monitor.result()
         path = None
