@@ -30,5 +30,5 @@ def test_demo_smoke_runs_the_loop_and_says_where_everything_is(
     assert "saved " not in written  # no line per recorded demonstration
     meta = json.loads((tmp_path / "runs" / "mxt-pretrained-2" / "checkpoints" / "best" / "checkpoint.json").read_text())
     assert (
-        Path(meta["train_config"]["init"]["checkpoint"]) == tmp_path / "runs" / "mxt-pretrain" / "checkpoints" / "best"
+        Path(meta["train_config"]["init"]["checkpoint"]) == tmp_path / "runs" / "mxt-pretrain" / "checkpoints" / "last"
     )

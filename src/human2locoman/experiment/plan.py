@@ -56,7 +56,10 @@ class ExperimentPlan:
     ``max_steps``: control steps per rollout at ``fps``; ``videos``: filmed in-distribution rollouts per
     checkpoint; ``workers``: processes for collection and evaluation; ``lr_scale``: every training preset's
     learning rate times this (the paper's ratios between methods and stages kept; a short run needs a larger
-    step than the paper's 60k); ``train_overrides``: ``key=value`` settings of every training run.
+    step than the paper's 60k); ``train_overrides``: ``key=value`` settings of every training run;
+    ``pretrain_steps``: steps of the pretraining runs (None: ``train_steps``); ``robot_action_noise``: the
+    robot demonstrations' DART noise, metres (``tasks.collect.CommandNoise``; 0 = none); ``replan_every``: the
+    rollouts' re-planning interval in steps (None: each checkpoint's chunk size, the paper's).
     """
 
     name: str
@@ -74,6 +77,9 @@ class ExperimentPlan:
     full_resolution: bool = False
     lr_scale: float = 1.0
     train_overrides: tuple[str, ...] = ()
+    pretrain_steps: int | None = None
+    robot_action_noise: float = 0.0
+    replan_every: int | None = None
 
     def __post_init__(self) -> None:
         if self.human_episodes < 2:
@@ -89,8 +95,12 @@ class ExperimentPlan:
         for method in self.methods:
             if method.model not in ("mxt", "hit", "hpt", "mxt_agg") or (method.model == "hit" and method.pretrained):
                 raise ConfigError(f"experiment plan {self.name}: unknown method {method}")
-        if self.train_steps is not None and self.train_steps < 1:
-            raise ConfigError(f"experiment plan {self.name}: train_steps must be >= 1 or None")
+        for name in ("train_steps", "pretrain_steps", "replan_every"):
+            steps = getattr(self, name)
+            if steps is not None and steps < 1:
+                raise ConfigError(f"experiment plan {self.name}: {name} must be >= 1 or None")
+        if not 0.0 <= self.robot_action_noise <= 0.05:
+            raise ConfigError(f"experiment plan {self.name}: robot_action_noise must be in [0, 0.05] m")
         if self.rollouts < 0 or self.ood_rollouts < 0 or self.rollouts + self.ood_rollouts == 0:
             raise ConfigError(f"experiment plan {self.name}: rollouts and ood_rollouts must be >= 0, not both 0")
         if self.max_steps < 1 or not self.fps > 0:
@@ -130,6 +140,9 @@ class ExperimentPlan:
             "full_resolution": self.full_resolution,
             "lr_scale": self.lr_scale,
             "train_overrides": list(self.train_overrides),
+            "pretrain_steps": self.pretrain_steps,
+            "robot_action_noise": self.robot_action_noise,
+            "replan_every": self.replan_every,
         }
 
 

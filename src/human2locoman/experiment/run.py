@@ -41,6 +41,7 @@ ROBOT_SEED_OFFSET = 100_000
 """Robot demonstrations use seeds from ``seed + ROBOT_SEED_OFFSET``, apart from the human ones."""
 DATA_KEYS = (
     "human_episodes", "robot_sets", "training", "train_steps", "fps", "full_resolution", "lr_scale", "train_overrides",
+    "pretrain_steps", "robot_action_noise",
 )  # fmt: skip
 TASK_PRESETS = {"shoe_rack": {"bimanual": "shoe_rack_bimanual"}}
 """Task -> mode -> the name of its paper training preset, where it is not the task's own name."""
@@ -212,9 +213,11 @@ def _collect(experiment: Experiment, body: str, episodes: int, out: Path, seed: 
     from human2locoman.tasks.collect import CollectConfig, collect
 
     plan = experiment.plan
+    noise = plan.robot_action_noise if body == "locoman" else 0.0
     config = CollectConfig(
         task=experiment.task, body=body, mode=experiment.mode, episodes=episodes, out=out, seed=seed,
         workers=plan.workers, fps=plan.fps, full_resolution=plan.full_resolution, progress=experiment.progress,
+        action_noise=noise,
     )  # fmt: skip
     collect(config)
     if not _collected(out, episodes):
@@ -271,12 +274,12 @@ def run_config(experiment: Experiment, model: str, stage: str, init: Path | None
     plan = experiment.plan
     lr = float(raw["optimizer"]["lr"]) * plan.lr_scale
     overrides = [f"seed={experiment.seed}", f"optimizer.lr={lr:.6g}", *plan.train_overrides]
-    steps = plan.train_steps
+    steps = plan.pretrain_steps if stage == "pretrain" and plan.pretrain_steps is not None else plan.train_steps
     if steps is not None:
         overrides.append(f"steps={steps}")
         overrides += [f"{key}={min(int(raw.get(key, steps)), steps)}" for key in ("eval_every", "checkpoint_every")]
     if init is not None:
-        overrides.append(f"init.checkpoint={best_checkpoint(init)}")
+        overrides.append(f"init.checkpoint={final_checkpoint(init)}")
     return train_config(apply_overrides(raw, overrides))
 
 
@@ -299,12 +302,13 @@ def _train(experiment: Experiment, model: str, stage: str, data: Path, run_dir: 
     atomic.write_text(run_dir / RESULT_FILE, json.dumps(summary, indent=1) + "\n")
 
 
-def best_checkpoint(run_dir: Path) -> Path:
-    """The run's best checkpoint (its last one where no validation ran)."""
-    best = run_dir / "checkpoints" / "best"
-    return (
-        best if best.exists() or not (run_dir / "checkpoints" / "last").exists() else run_dir / "checkpoints" / "last"
-    )
+def final_checkpoint(run_dir: Path) -> Path:
+    """The checkpoint an experiment evaluates and finetunes from: the run's last, at the end of its schedule.
+
+    Not the lowest validation loss (``checkpoints/best``): on this task validation loss did not predict
+    closed-loop success (docs/cpu-recipe.md), and the recipe's cosine schedule ends in its smallest steps.
+    """
+    return run_dir / "checkpoints" / "last"
 
 
 def _evaluate(experiment: Experiment, run_dirs: dict[str, Path]) -> None:
@@ -314,9 +318,15 @@ def _evaluate(experiment: Experiment, run_dirs: dict[str, Path]) -> None:
 
     plan = experiment.plan
     config = EvalConfig(
-        checkpoints={label: best_checkpoint(run_dir) for label, run_dir in run_dirs.items()},
+        checkpoints={label: final_checkpoint(run_dir) for label, run_dir in run_dirs.items()},
         out=experiment.out / EVAL_DIR,
-        rollout=RolloutConfig(task=experiment.task, mode=experiment.mode, fps=plan.fps, max_steps=plan.max_steps),
+        rollout=RolloutConfig(
+            task=experiment.task,
+            mode=experiment.mode,
+            fps=plan.fps,
+            max_steps=plan.max_steps,
+            replan_every=plan.replan_every,
+        ),
         rollouts=plan.rollouts,
         ood_rollouts=plan.ood_rollouts,
         workers=plan.workers,
