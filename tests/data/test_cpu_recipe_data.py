@@ -98,8 +98,11 @@ def test_drop_idle_skips_samples_whose_chunk_never_moves(tmp_path: Path) -> None
     record = built.train_dataset.records[0]
     waiting = {key: value.copy() for key, value in record.vectors.items()}
     for key in waiting:
-        if key.startswith("action."):
-            waiting[key][10:25] = waiting[key][10]  # the demonstration waits from frame 10 to 24
+        if key.startswith("action.") or key == "obs.gripper":
+            waiting[key][10:25] = waiting[key][10]  # the demonstration waits from frame 10 to 24, its gripper still
+    opening = {**waiting, "obs.gripper": record.vectors["obs.gripper"].copy()}
+    opening["obs.gripper"][10:25] = np.linspace(0.0, 1.0, 15)[:, None]
+    assert not idle_starts(dataclasses.replace(record, vectors=opening), 6)[10:20].any(), "the jaw shows the phase"
     record = dataclasses.replace(record, vectors=waiting)
     idle = idle_starts(record, 6)
     assert idle[10:20].all() and not idle[:10].any() and not idle[20:27].any(), "chunks of 6 inside the wait only"

@@ -84,6 +84,6 @@ def test_quick_runs_scale_every_learning_rate_and_apply_the_plan_overrides(tmp_p
         preset = train_config(training_preset(model, stage, "toy_collection", "unimanual-right", "quick"))
         config = run_config(experiment, model, stage)
         assert config.optimizer.lr == pytest.approx(preset.optimizer.lr * plan.lr_scale)
-        assert config.steps == plan.train_steps and config.precision == "bf16" and config.channels_last
+        assert config.steps == plan.train_steps and config.model.config["backbone"] == "conv"
     unscaled = Experiment(get_plan("smoke"), "toy_collection", "unimanual-right", tmp_path / "smoke")
     assert run_config(unscaled, "mxt", "scratch").optimizer.lr == pytest.approx(5e-5)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterator
 from pathlib import Path
@@ -183,8 +184,8 @@ def test_warmup_and_cosine_schedule() -> None:
     cosine = OptimizerConfig(lr=1e-3, schedule="cosine", warmup_steps=10)
     rates = [cosine.lr_at(step, 110) for step in range(110)]
     assert rates[0] == pytest.approx(1e-4) and rates[9] == pytest.approx(1e-3)
-    assert all(a <= b for a, b in zip(rates[:10], rates[1:10], strict=False))
-    assert all(a >= b for a, b in zip(rates[10:], rates[11:], strict=False))
+    assert all(a <= b for a, b in itertools.pairwise(rates[:10]))
+    assert all(a >= b for a, b in itertools.pairwise(rates[10:]))
     assert rates[60] == pytest.approx(0.5e-3) and rates[-1] < 1e-6
     constant = OptimizerConfig(lr=1e-3)
     assert {constant.lr_at(step, 50) for step in range(50)} == {1e-3}

@@ -39,6 +39,9 @@ IDLE_TOLERANCE = 3e-3
 """How far an action may move within an idle chunk (``drop_idle``; learning representation: 3 mm, 3e-3 of rot6d
 and of a gripper angle): the scripted operator's hand still drifts by about 1 mm steps through the dead-band while
 it waits."""
+IDLE_OBSERVED = "obs.gripper", 0.02
+"""The observation that must stay still too for a chunk to be idle (the DART noise moves the others) and its
+tolerance: 0.02 rad, about 1 % of the jaw's range (a jaw closed on a toy still creeps while it squeezes)."""
 
 
 @dataclass
@@ -171,13 +174,16 @@ def relative_chunks(record: EpisodeRecord, modality: str, chunk_size: int) -> np
 
 
 def idle_starts(record: EpisodeRecord, chunk_size: int) -> np.ndarray:
-    """``(T,)`` bool: frames whose chunk of every action modality stays at its first action (``IDLE_TOLERANCE``)."""
+    """``(T,)`` bool: frames whose chunk of every action modality stays at its first action and whose observed
+    gripper stays where it is over the chunk (``IDLE_TOLERANCE``, ``IDLE_OBSERVED``): a wait the observation cannot tell
+    apart from its other moments. A wait for the gripper to open or close is not idle: the gripper shows it."""
     rows = np.minimum(np.arange(record.length)[:, None] + np.arange(chunk_size)[None, :], record.length - 1)
     idle = np.ones(record.length, dtype=bool)
     for key, values in record.vectors.items():
-        if key.startswith("action."):
+        tolerance = IDLE_OBSERVED[1] if key == IDLE_OBSERVED[0] else IDLE_TOLERANCE
+        if key.startswith("action.") or key == IDLE_OBSERVED[0]:
             moved = np.abs(values[rows] - values[:, None, :]).max(axis=(1, 2))
-            idle &= moved <= IDLE_TOLERANCE
+            idle &= moved <= tolerance
     return idle
 
 

@@ -2,8 +2,8 @@
 
 An experiment (the paper's Table II) trains every :class:`Method` on every robot-set size and evaluates
 each on in- and out-of-distribution objects. ``smoke`` runs in seconds (tests), ``demo`` is the smallest
-complete loop (``h2l demo``; ``demo-smoke`` for its tests), ``quick`` fits a 2-core CPU in about an hour
-per task, ``full`` is the paper's sizes for a GPU.
+complete loop (``h2l demo``; ``demo-smoke`` for its tests), ``quick`` is the CPU recipe
+(``docs/cpu-recipe.md``) at the paper's TC-Uni robot-set sizes, ``full`` is the paper's sizes for a GPU.
 """
 
 from __future__ import annotations
@@ -152,17 +152,17 @@ PLANS = {
         max_steps=12, videos=1,
     ),
     "demo": ExperimentPlan(
-        "demo", human_episodes=12, robot_sets=(6,), training="smoke", methods=(Method("mxt"), Method("mxt", True)),
-        train_steps=60, rollouts=2, ood_rollouts=2, max_steps=300, videos=1,
+        "demo", human_episodes=30, robot_sets=(30,), training="quick", methods=(Method("mxt"), Method("mxt", True)),
+        train_steps=1000, pretrain_steps=500, rollouts=8, ood_rollouts=4, max_steps=360, videos=1, workers=2,
+        lr_scale=6.0, robot_action_noise=0.01,
     ),
     "demo-smoke": ExperimentPlan(
         "demo-smoke", human_episodes=2, robot_sets=(2,), training="smoke", methods=(Method("mxt"), Method("mxt", True)),
         train_steps=2, rollouts=1, ood_rollouts=1, max_steps=12, videos=1,
     ),
     "quick": ExperimentPlan(
-        "quick", human_episodes=100, robot_sets=(20, 40), training="quick", train_steps=500, rollouts=16,
-        ood_rollouts=8, max_steps=300, videos=2, workers=2, lr_scale=4.0,
-        train_overrides=("precision=bf16", "channels_last=true"),
+        "quick", human_episodes=100, robot_sets=(20, 40), training="quick", train_steps=2000, rollouts=24,
+        ood_rollouts=12, max_steps=360, videos=2, workers=2, lr_scale=6.0, robot_action_noise=0.01,
     ),
     "full": ExperimentPlan(
         "full", human_episodes=300, robot_sets=(20, 40), training="full", rollouts=24, ood_rollouts=12,

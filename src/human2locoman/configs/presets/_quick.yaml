@@ -1,11 +1,17 @@
-# Minutes on a 2-core CPU: the paper's model sizes at small images (main 60x160, wrist 60x80), short chunks.
-batch_size: 8
-steps: 400
-eval_every: 100
-eval_batches: 4
-checkpoint_every: 100
-log_every: 20
+# The CPU recipe (docs/cpu-recipe.md): minutes on a 2-core CPU. A small CNN instead of the ResNet-18s
+# (the model overlays `_quick_<model>`), small images, DrQ-style random shifts, actions learned relative
+# to the observation, batch 32 with a warm-up and a cosine decay. Learning rates are the stage's (the
+# paper's ratios between stages and methods) times the experiment plan's `lr_scale`.
+batch_size: 32
+steps: 3000
+eval_every: 500
+eval_batches: 8
+checkpoint_every: 500
+log_every: 50
 num_workers: 1
+optimizer: {schedule: cosine, warmup_steps: 200}
 data:
   chunk_size: 20
   image_sizes: {main: [60, 160], wrist: [60, 80]}
+  random_shift: 4
+  relative_actions: [eef, body]
