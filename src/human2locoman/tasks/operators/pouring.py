@@ -91,8 +91,9 @@ class PourStyle:
     ``station_forward_m`` in front of the cups' mean position and ``station_inward`` of the way from its own spot
     to the middle, and let go. The source's grasp point then comes to ``pour_height_m`` above the receiver's rim
     and ``pour_side_m`` to the source's side of its axis, from ``approach_m`` further out and ``clearance_m``
-    higher, while the wrist rolls the mouth towards the receiver by ``tilt``; it rolls back out the same way.
-    On a low cup (:meth:`grip_height`, :meth:`held_roll`) the pinch is higher up and the wrist rolls less."""
+    higher, while the wrist rolls the mouth towards the receiver by ``tilt`` in ``tilt_s``; it rolls back out the
+    same way. On a low cup (:meth:`grip_height`, :meth:`held_roll`, :meth:`roll_seconds`) the pinch is higher up
+    and the wrist rolls less, and faster."""
 
     grip_below_rim: float
     approach_m: tuple[float, float]
@@ -108,6 +109,7 @@ class PourStyle:
     grip_below_rim_min_m: float
     low_cup_m: float
     low_cup_roll: float
+    low_cup_tilt_s: float
 
     def grip_height(self, cup: Item) -> float:
         """Height (m) of the pinch over the centre of ``cup``: ``grip_below_rim`` under the rim, but on a low cup
@@ -122,6 +124,14 @@ class PourStyle:
         pinch then reach out over the table rather than under the cup's base)."""
         return SIDE_ROLL if 2.0 * cup.half_height >= self.low_cup_m else self.low_cup_roll
 
+    def roll_seconds(self, cup: Item) -> float:
+        """The time (s, at a speed of 1) the wrist takes to roll source ``cup`` into the pour: ``tilt_s``, on a low
+        cup ``low_cup_tilt_s``. Rolled in 1.2 s like a low cup, a tall one (the ball rolls its whole length)
+        poured on 248 of 267 seeds in 0-399 (AMD EPYC), 96 of 106 into a low mug: on the five seeds traced the
+        ball left the cup 0.13-0.29 m/s forward and hopped the mug's far rim. Rolled in 2 s: 266 of 267, 106 of
+        106 into mugs. Low sources rolled in 2 s succeeded less often (64 of 74 seeds in 0-199, against 69)."""
+        return self.tilt_s if 2.0 * cup.half_height >= self.low_cup_m else self.low_cup_tilt_s
+
 
 HUMAN_POUR = PourStyle(
     grip_below_rim=0.015,
@@ -133,11 +143,12 @@ HUMAN_POUR = PourStyle(
     pour_side_m=0.02,
     clearance_m=0.02,
     tilt=(1.85, 2.0),
-    tilt_s=1.2,
+    tilt_s=2.0,
     grip_above_base_m=0.036,
     grip_below_rim_min_m=0.01,
     low_cup_m=0.06,
     low_cup_roll=np.pi / 4.0,
+    low_cup_tilt_s=1.2,
 )
 OUTWARD = {"right": np.array([0.0, -1.0, 0.0]), "left": np.array([0.0, 1.0, 0.0])}
 """Each hand's side (unit, unified frame)."""
@@ -258,7 +269,7 @@ def pouring_operator(task: Pouring, plan: EpisodePlan, env: Any) -> PathOperator
     moves.carry(source, beside)
     moves.hold(source, styles[source].pause_s, False)
     tilt = float(rng.uniform(*pour.tilt))
-    moves.add(source, pour.tilt_s, pivot, False, rolls[source] - tilt)
+    moves.add(source, pour.roll_seconds(cups[source]), pivot, False, rolls[source] - tilt)
     moves.hold(source, float(rng.uniform(0.6, 0.9)), False)
     moves.add(source, 0.9, beside, False, rolls[source])
     moves.carry(source, grasps[source] + pour.lift_m * UP, over_m=0.02)
