@@ -1,5 +1,10 @@
 """Shared helpers of the task tests: image-less task scenes, a scripted demonstration as ``h2l collect scripted``
-runs it (without images), and teleporting a free object."""
+runs it (without images), success over a sample of seeds, and teleporting a free object.
+
+A demonstration is a chaotic physical rollout: which seeds succeed depends on the CPU's floating-point paths
+(AMD and Intel differ), how many do should not. So the operator tests ask for at least ``k`` of ``n`` seeds
+(:func:`assert_at_least`), ``k / n`` below the operator's measured rate by a margin, and test the properties
+that every seed must have (determinism, order of the substeps) on whichever seeds they hold for."""
 
 from __future__ import annotations
 
@@ -7,7 +12,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -64,23 +69,54 @@ def demonstrate() -> Callable[[Task, H2LEnv, int], Demonstration]:
     return demonstration
 
 
-def full_demonstration(task: Task, env: H2LEnv, seed: int) -> Demonstration:
-    """:func:`demonstration` of ``seed``, checked: every substep done, one after the other, and the same seed
-    repeats the same commands and scores."""
-    done = demonstration(task, env, seed)
-    result = done.result
-    assert result.success and result.score == len(task.substeps) + 1, result.explanation
-    flags = result.flags.astype(int)
-    assert np.all(np.diff(flags, axis=0) >= 0) and np.all(np.diff(flags.argmax(axis=0)) > 0), "one after the other"
-    again = demonstration(task, env, seed)
-    assert np.array_equal(again.result.flags, result.flags) and np.array_equal(again.commands, done.commands)
-    return done
+def assert_at_least(results: Mapping[int, TaskResult], at_least: int) -> list[int]:
+    """The seeds of ``results`` (``{seed: result}``) that succeeded, once at least ``at_least`` of them did; the
+    message names every failed seed with its explanation."""
+    won = [seed for seed, result in results.items() if result.success]
+    failed = {seed: result.explanation for seed, result in results.items() if not result.success}
+    assert len(won) >= at_least, f"{len(won)}/{len(results)} seeds succeeded, at least {at_least} expected: {failed}"
+    return won
 
 
 @pytest.fixture
-def demonstrate_fully() -> Callable[[Task, H2LEnv, int], Demonstration]:
-    """:func:`full_demonstration`: ``demonstrate_fully(task, env, seed)``."""
-    return full_demonstration
+def succeed_at_least() -> Callable[[Mapping[int, TaskResult], int], list[int]]:
+    """:func:`assert_at_least`: ``succeed_at_least({seed: result}, k)``."""
+    return assert_at_least
+
+
+def in_order(task: Task, result: TaskResult) -> bool:
+    """Whether ``result`` did every substep of ``task`` (full score), each first done no earlier than the one
+    before and none undone (a clump tipped out of a shovel may land in the bin within the 30 Hz step that tilted
+    it, so two substeps can share their first step)."""
+    flags = result.flags.astype(int)
+    return bool(
+        result.success
+        and result.score == len(task.substeps) + 1
+        and np.all(np.diff(flags, axis=0) >= 0)
+        and np.all(np.diff(flags.argmax(axis=0)) >= 0)
+    )
+
+
+def full_demonstrations(task: Task, env: H2LEnv, seeds: Sequence[int], at_least: int) -> list[Demonstration]:
+    """:func:`demonstration` of each of ``seeds``, checked: at least ``at_least`` of them do every substep in order
+    (:func:`in_order`), and the first seed, whatever its outcome, repeats the same commands and scores. Returns
+    the demonstrations that did every substep in order."""
+    done = {seed: demonstration(task, env, seed) for seed in seeds}
+    ordered = {seed: d for seed, d in done.items() if in_order(task, d.result)}
+    failed = {seed: d.result.explanation for seed, d in done.items() if seed not in ordered}
+    assert len(ordered) >= at_least, (
+        f"{len(ordered)}/{len(seeds)} seeds did every substep in order, at least {at_least} expected: {failed}"
+    )
+    first = done[seeds[0]]
+    again = demonstration(task, env, seeds[0])
+    assert np.array_equal(again.result.flags, first.result.flags) and np.array_equal(again.commands, first.commands)
+    return list(ordered.values())
+
+
+@pytest.fixture
+def demonstrate_fully() -> Callable[[Task, H2LEnv, Sequence[int], int], list[Demonstration]]:
+    """:func:`full_demonstrations`: ``demonstrate_fully(task, env, seeds, at_least)``."""
+    return full_demonstrations
 
 
 def object_set_names(task: str, mode: str) -> tuple[set[str], ...]:

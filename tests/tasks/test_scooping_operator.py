@@ -18,12 +18,18 @@ from human2locoman.tasks.operators.scooping import HUMAN_SCOOP, ToolRig, handle_
 from human2locoman.tasks.registry import make_task
 from human2locoman.tasks.scooping import Scooping
 
+SEEDS = {"unimanual-right": range(1, 7), "unimanual-left": range(203, 209)}
+AT_LEAST = 5
+"""The human's demonstrations must do every substep in order on at least 5 of each mode's 6 seeds. Measured with
+this loop on AMD (EPYC): right 30/30 (seeds 0-29), left 29/30 (200-229); on Intel (benchmarks/RESULTS.md): right
+40/40, left 98/100."""
 
-@pytest.mark.parametrize(("mode", "seed"), [("unimanual-right", 1), ("unimanual-left", 203)])
-def test_operator_grasps_scoops_dumps_and_puts_the_shovel_back(scenes, demonstrate_fully, mode: str, seed: int) -> None:  # type: ignore[no-untyped-def]
+
+@pytest.mark.parametrize("mode", ["unimanual-right", "unimanual-left"])
+def test_operator_grasps_scoops_dumps_and_puts_the_shovel_back(scenes, demonstrate_fully, mode: str) -> None:  # type: ignore[no-untyped-def]
     task, env = scenes("scooping", "human", mode)
-    demonstration = demonstrate_fully(task, env, seed)
-    assert isinstance(demonstration.operator.rig, ToolRig)
+    for demonstration in demonstrate_fully(task, env, SEEDS[mode], AT_LEAST):
+        assert isinstance(demonstration.operator.rig, ToolRig)
 
 
 def test_tool_rig_turns_the_hand_about_the_grasp_point(scenes) -> None:  # type: ignore[no-untyped-def]

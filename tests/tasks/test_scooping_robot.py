@@ -38,13 +38,17 @@ def test_rig_turns_the_gripper_about_its_grasp_point(scenes) -> None:  # type: i
     assert np.arctan2(-pointing[2], np.linalg.norm(pointing[:2])) == pytest.approx(0.2, abs=0.05)  # tip down
 
 
-@pytest.mark.parametrize(("mode", "seed"), [("unimanual-right", 1), ("unimanual-left", 2)])
-def test_robot_operator_grasps_scoops_dumps_and_puts_the_shovel_back(
-    scenes, demonstrate_fully, mode: str, seed: int
-) -> None:  # type: ignore[no-untyped-def]
+SEEDS = {"unimanual-right": range(1, 5), "unimanual-left": range(2, 6)}
+AT_LEAST = 3
+"""LocoMan's demonstrations must do every substep in order on at least 3 of each mode's 4 seeds. Measured with this
+loop on AMD (EPYC): right 20/20, left 20/20 (seeds 0-19); on Intel (benchmarks/RESULTS.md): 60/60, 40/40."""
+
+
+@pytest.mark.parametrize("mode", ["unimanual-right", "unimanual-left"])
+def test_robot_operator_grasps_scoops_dumps_and_puts_the_shovel_back(scenes, demonstrate_fully, mode: str) -> None:  # type: ignore[no-untyped-def]
     task, env = scenes("scooping", "locoman", mode)
-    demonstration = demonstrate_fully(task, env, seed)
-    assert isinstance(demonstration.operator.rig, GripperToolRig)
+    for demonstration in demonstrate_fully(task, env, SEEDS[mode], AT_LEAST):
+        assert isinstance(demonstration.operator.rig, GripperToolRig)
 
 
 def test_collect_writes_a_robot_episode_that_passes_the_data_check(tmp_path: Path) -> None:
