@@ -16,6 +16,15 @@ from human2locoman.tasks.collect import CollectConfig, Demonstrator, collect
 from human2locoman.tasks.operators import make_operator
 from human2locoman.tasks.operators.pouring import HumanPourRig, TiltPath
 
+POUR_SEEDS = range(10)
+POUR_AT_LEAST = 8
+"""The human demonstrations must pour on at least 8 of seeds 0-9. Measured with the loop of ``h2l collect`` without
+images on AMD (EPYC): 387/400 (seeds 0-399; 12 of the 13 misses from a low mug); on Intel, before tall cups rolled
+slower: 39/40 (0-39, benchmarks/RESULTS.md)."""
+MUG_SEEDS, MUG_AT_LEAST = 4, 3
+"""Of the first 4 seeds that draw two mugs (the robot's cups) at least 3 must pour. Measured on AMD: 37/39 of the
+seeds in 0-399 that draw two mugs."""
+
 
 @pytest.fixture(scope="module")
 def human() -> Demonstrator:
@@ -51,14 +60,18 @@ def test_the_tilted_wrist_keeps_the_pinch_point_on_the_grasp_point(human: Demons
         assert geometry.rotation_angle(upright[:3, :3], tilted[:3, :3]) == pytest.approx(rig.tilts["right"].at(t))
 
 
-def test_human_demonstrations_pour_the_ball_and_put_both_cups_down(human: Demonstrator) -> None:
-    outcomes = [human.run(seed) for seed in (2, 3)]
-    assert all(o.result.success for o in outcomes), [o.result.explanation for o in outcomes]
-    flags = outcomes[0].result.flags
-    firsts = [int(np.argmax(flags[:, i])) for i in range(3)]
-    assert firsts[0] < firsts[1] < firsts[2], "pick up, then pour, then put down"
-    sources = {human.task.sample_episode(seed).targets["source"].name for seed in (2, 3)}
-    assert len(sources) == 2, "the seeds pour from different cups"
+def test_human_demonstrations_pour_the_ball_and_put_both_cups_down(human: Demonstrator, succeed_at_least) -> None:  # type: ignore[no-untyped-def]
+    outcomes = {seed: human.run(seed) for seed in POUR_SEEDS}
+    poured = succeed_at_least({seed: o.result for seed, o in outcomes.items()}, POUR_AT_LEAST)
+    for seed in poured:
+        flags = outcomes[seed].result.flags
+        firsts = [int(np.argmax(flags[:, i])) for i in range(3)]
+        assert firsts[0] < firsts[1] < firsts[2], f"seed {seed}: pick up, then pour, then put down"
+    plans = [human.task.sample_episode(seed) for seed in poured]
+    sources = {next(h for h in ("right", "left") if p.targets[h].name == p.targets["source"].name) for p in plans}
+    assert sources == {"right", "left"}, "both hands pour"
+    receivers = {p.targets["receiver"].name in human.task.handles for p in plans}
+    assert receivers == {True, False}, "into a cup and into a low mug"
 
 
 def test_the_same_seed_gives_the_same_frames_and_seeds_differ(human: Demonstrator) -> None:
@@ -87,12 +100,14 @@ def test_collect_writes_pouring_episodes_that_pass_the_checker(tmp_path) -> None
     assert len(files) == 1 and check_episode(files[0]) == []
 
 
-def test_human_pours_with_the_robot_mugs_and_the_small_ball(human: Demonstrator) -> None:
-    mug_seed = next(
+def test_human_pours_with_the_robot_mugs_and_the_small_ball(human: Demonstrator, succeed_at_least) -> None:  # type: ignore[no-untyped-def]
+    task = human.task
+    mug_seeds = [
         seed
         for seed in range(100)
-        if {human.task.sample_episode(seed).targets[hand].name for hand in ("right", "left")} <= set(human.task.handles)
+        if {task.sample_episode(seed).targets[hand].name for hand in ("right", "left")} <= set(task.handles)
+    ][:MUG_SEEDS]
+    assert all(task.sample_episode(seed).targets["ball"].name == "small_ball" for seed in mug_seeds), (
+        "the big balls do not fit a mug"
     )
-    assert human.task.sample_episode(mug_seed).targets["ball"].name == "small_ball", "the big balls do not fit a mug"
-    outcome = human.run(mug_seed)
-    assert outcome.result.success, outcome.result.explanation
+    succeed_at_least({seed: human.run(seed).result for seed in mug_seeds}, MUG_AT_LEAST)

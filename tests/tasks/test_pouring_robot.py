@@ -1,6 +1,6 @@
 """LocoMan's scripted pouring demonstrator: the rolling rig turns the gripper about a world axis through eq. 1,
-``h2l collect`` dispatches it, it needs cups with a handle, and a whole demonstration (picked up, poured, put
-down) is recorded as an episode that passes the checker."""
+``h2l collect`` dispatches it, it needs cups with a handle, whole demonstrations pick up, pour and put down on
+most seeds, and a demonstration is recorded as an episode that passes the checker and repeats with its seed."""
 
 from __future__ import annotations
 
@@ -26,12 +26,15 @@ from human2locoman.tasks.registry import make_task
 from human2locoman.teleop.mapping import scaled_relative_rotation
 
 POURING_SEED = 0
-"""A seed whose robot demonstration pours (every seed of 100 measured does, see benchmarks/RESULTS.md)."""
+"""The seed of the tests that plan, record and repeat one demonstration (none needs it to pour)."""
+POUR_SEEDS, POUR_AT_LEAST = range(4), 3
+"""The robot's demonstrations must pour on at least 3 of seeds 0-3. Measured with this loop on AMD (EPYC): 20/20
+(seeds 0-19); on Intel (benchmarks/RESULTS.md): 100/100 (0-99)."""
 
 
 @pytest.fixture(scope="module")
 def robot(tmp_path_factory: pytest.TempPathFactory) -> Demonstrator:
-    config = CollectConfig(task="pouring", body="locoman", mode="bimanual", progress=False)
+    config = CollectConfig(task="pouring", body="locoman", mode="bimanual", keep_failures=True, progress=False)
     demonstrator = Demonstrator(config, stage_dir=tmp_path_factory.mktemp("stage"))
     yield demonstrator
     demonstrator.close()
@@ -89,16 +92,21 @@ def test_the_pour_is_planned_from_where_the_receiver_actually_stands(robot: Demo
     np.testing.assert_allclose(there[-1], here[-1], atol=1e-9, err_msg="it puts the source back at its own spot")
 
 
-def test_robot_demonstration_pours_the_ball_records_a_valid_episode_and_repeats_with_its_seed(
-    robot: Demonstrator,
-) -> None:
-    outcome = robot.run(POURING_SEED)
-    assert outcome.result.success, outcome.result.explanation
-    firsts = [int(np.argmax(outcome.result.flags[:, i])) for i in range(3)]
-    assert firsts[0] < firsts[1] < firsts[2], "picked up, then poured, then put down"
+def test_robot_demonstrations_pick_up_pour_and_put_down(scenes, demonstrate, succeed_at_least) -> None:  # type: ignore[no-untyped-def]
+    task, env = scenes("pouring", "locoman", "bimanual")
+    demonstrations = {seed: demonstrate(task, env, seed) for seed in POUR_SEEDS}
+    for seed in succeed_at_least({seed: d.result for seed, d in demonstrations.items()}, POUR_AT_LEAST):
+        flags = demonstrations[seed].result.flags
+        firsts = [int(np.argmax(flags[:, i])) for i in range(3)]
+        assert firsts[0] < firsts[1] < firsts[2], f"seed {seed}: picked up, then poured, then put down"
+
+
+def test_robot_demonstration_records_a_valid_episode_and_repeats_with_its_seed(robot: Demonstrator) -> None:
+    outcome = robot.run(POURING_SEED)  # kept whether or not it pours: the episode is checked, not the pour
     assert outcome.path is not None and check_episode(outcome.path) == []
     again = robot.run(POURING_SEED)  # the pour is re-planned from the simulator's state: it must repeat too
     assert again.path is not None and again.path != outcome.path
+    assert np.array_equal(again.result.flags, outcome.result.flags)
     with h5py.File(outcome.path) as a, h5py.File(again.path) as b:
         for key in (ACTION_KEYS["eef"], ACTION_KEYS["gripper"], PROPRIO_KEYS["eef"], OTHER_KEYS["joint_pos"]):
             assert np.array_equal(a[key][()], b[key][()]), key
