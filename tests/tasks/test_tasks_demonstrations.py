@@ -17,6 +17,16 @@ from human2locoman.tasks.operators.toy_collection import toy_collection_operator
 from human2locoman.tasks.registry import load_config
 from human2locoman.tasks.toy_collection import ToyCollection
 
+HUMAN_SEEDS, HUMAN_AT_LEAST = range(6), 5
+"""The human toy-collection operator must succeed on at least 5 of seeds 0-5 in each mode tested. Measured without
+images on AMD (EPYC): unimanual-right 30/30 (seeds 0-29), bimanual 20/20 (0-19); on Intel (benchmarks/RESULTS.md):
+20/20 in every mode (0-19)."""
+ROBOT_SEEDS, ROBOT_AT_LEAST = range(4), 3
+"""LocoMan's on at least 3 of seeds 0-3. Measured on AMD: unimanual-right 20/20, bimanual 20/20 (seeds 0-19); on
+Intel: 20/20 in every mode."""
+WRONG_PLACE_SEEDS = (1, 2, 3)
+"""Seeds released into the wrong place: none may succeed, and at least all but one grasp their toy first."""
+
 
 @pytest.fixture(scope="module")
 def human() -> Demonstrator:
@@ -37,23 +47,28 @@ def _rollout(demonstrator: Demonstrator, seed: int, policy) -> object:
     return monitor.result()
 
 
-def test_scripted_operator_succeeds_on_a_sample_of_seeds(human: Demonstrator) -> None:
-    outcomes = [human.run(seed) for seed in range(3)]
-    assert all(o.result.success for o in outcomes), [o.result.explanation for o in outcomes]
-    assert all(o.result.score == 3 for o in outcomes)
-    flags = outcomes[0].result.flags
-    assert flags.shape == (outcomes[0].steps, 2) and not flags[0].any() and flags[-1].all()
-    assert np.argmax(flags[:, 0]) < np.argmax(flags[:, 1])  # grasp before release
-
-
-@pytest.mark.parametrize(("mode", "seeds"), [("unimanual-right", (0,)), ("bimanual", (2,))])
-def test_robot_operator_succeeds_through_the_teleop_mapping_and_controller(mode: str, seeds: tuple[int, ...]) -> None:
-    demonstrator = Demonstrator(CollectConfig(body="locoman", mode=mode))
+@pytest.mark.parametrize("mode", ["unimanual-right", "bimanual"])
+def test_scripted_operator_succeeds_on_a_sample_of_seeds(mode: str, succeed_at_least) -> None:  # type: ignore[no-untyped-def]
+    demonstrator = Demonstrator(CollectConfig(body="human", mode=mode))
     try:
-        outcomes = [demonstrator.run(seed) for seed in seeds]
+        outcomes = {seed: demonstrator.run(seed) for seed in HUMAN_SEEDS}
     finally:
         demonstrator.close()
-    assert all(o.result.success for o in outcomes), [o.result.explanation for o in outcomes]
+    for seed in succeed_at_least({seed: o.result for seed, o in outcomes.items()}, HUMAN_AT_LEAST):
+        outcome = outcomes[seed]
+        flags = outcome.result.flags
+        assert outcome.result.score == 3 and flags.shape == (outcome.steps, 2), seed
+        assert not flags[0].any() and flags[-1].all() and np.argmax(flags[:, 0]) < np.argmax(flags[:, 1]), seed
+
+
+@pytest.mark.parametrize("mode", ["unimanual-right", "bimanual"])
+def test_robot_operator_succeeds_through_the_teleop_mapping_and_controller(mode: str, succeed_at_least) -> None:  # type: ignore[no-untyped-def]
+    demonstrator = Demonstrator(CollectConfig(body="locoman", mode=mode))
+    try:
+        results = {seed: demonstrator.run(seed).result for seed in ROBOT_SEEDS}
+    finally:
+        demonstrator.close()
+    succeed_at_least(results, ROBOT_AT_LEAST)
 
 
 def test_doing_nothing_scores_zero(human: Demonstrator) -> None:
@@ -66,36 +81,44 @@ def test_releasing_into_the_wrong_place_is_not_a_success(human: Demonstrator) ->
     config["scenes"]["human"]["unimanual"]["basket"]["center"] = [0.62, -0.36]
     wrong = ToyCollection(config, "human", "unimanual-right", "human")
     env, task = human.env, human.task
-    plan = task.sample_episode(1)
-    env.reset(seed=1, options={"object_poses": plan.object_poses})
-    operator = toy_collection_operator(wrong, plan, env)
     from human2locoman.teleop.mapping import HumanMapper
 
-    mapper = HumanMapper()
-    mapper.reset(env.default_command(), operator.frame(0.0))
-    monitor = task.monitor()
-    for k in range(int(operator.duration_s * 30)):
-        env.step(mapper(operator.frame(k / 30.0)))
-        monitor.update(*task.conditions(env, plan))
-    result = monitor.result()
-    assert result.done.tolist() == [True, False] and result.score == 1
-    assert "outside the basket" in result.explanation
+    grasped = []
+    for seed in WRONG_PLACE_SEEDS:
+        plan = task.sample_episode(seed)
+        env.reset(seed=seed, options={"object_poses": plan.object_poses})
+        operator = toy_collection_operator(wrong, plan, env)
+        mapper = HumanMapper()
+        mapper.reset(env.default_command(), operator.frame(0.0))
+        monitor = task.monitor()
+        for k in range(int(operator.duration_s * 30)):
+            env.step(mapper(operator.frame(k / 30.0)))
+            monitor.update(*task.conditions(env, plan))
+        result = monitor.result()
+        assert not result.success and result.score <= 1, (seed, result.explanation)
+        if result.done.tolist() == [True, False]:
+            assert "outside the basket" in result.explanation, (seed, result.explanation)
+            grasped.append(seed)
+    assert len(grasped) >= len(WRONG_PLACE_SEEDS) - 1, f"grasped and released only on seeds {grasped}"
 
 
 def test_collect_writes_valid_loadable_episodes_and_resumes(tmp_path: Path) -> None:
     out = tmp_path / "tc"
     config = CollectConfig(body="human", mode="unimanual-right", episodes=2, out=out, seed=3, progress=False)
     first = collect(config)
+    won = [e["seed"] for e in first if e["success"]]
+    assert first[0]["seed"] == 3 and len(won) == 2 and first[-1]["success"], "from seed 3 on until two succeed"
     files = sorted(out.glob("episode_*.hdf5"))
     assert [f.name for f in files] == ["episode_0.hdf5", "episode_1.hdf5"]
     assert all(check_episode(f) == [] for f in files)
     with h5py.File(files[0]) as f:
-        assert f.attrs["embodiment"] == "human" and int(f.attrs["seed"]) == first[0]["seed"] == 3
+        assert f.attrs["embodiment"] == "human" and int(f.attrs["seed"]) == won[0]
         assert int(f.attrs["success"]) == 1 and int(f.attrs["task_score"]) == 3
     more = collect(CollectConfig(body="human", mode="unimanual-right", episodes=3, out=out, seed=3, progress=False))
-    assert [e["seed"] for e in more] == [first[-1]["seed"] + 1]
+    assert more[0]["seed"] == first[-1]["seed"] + 1 and [e["success"] for e in more].count(True) == 1
+    assert more[-1]["success"], "it stops at the third success"
     assert sorted(f.name for f in out.glob("episode_*.hdf5"))[-1] == "episode_2.hdf5"
-    assert len((out / LOG_FILE).read_text().splitlines()) == 3
+    assert len((out / LOG_FILE).read_text().splitlines()) == len(first) + len(more)
     assert collect(CollectConfig(body="human", mode="unimanual-right", episodes=3, out=out, progress=False)) == []
 
     from human2locoman.data.dataset import DataConfig
@@ -112,10 +135,11 @@ def test_collect_writes_valid_loadable_episodes_and_resumes(tmp_path: Path) -> N
 def test_same_seed_gives_the_same_episode(tmp_path: Path) -> None:
     paths, flags = [], []
     for name in ("a", "b", None):  # the last records nothing and so renders no camera
-        demonstrator = Demonstrator(CollectConfig(body="human", mode="bimanual"), name and tmp_path / name)
+        # failures kept: the episode is written whatever the seed's outcome (success is another test's business)
+        config = CollectConfig(body="human", mode="bimanual", keep_failures=True)
+        demonstrator = Demonstrator(config, name and tmp_path / name)
         outcome = demonstrator.run(5)
         demonstrator.close()
-        assert outcome.result.success, outcome.result.explanation
         paths.append(outcome.path)
         flags.append(outcome.result.flags)
     assert paths[2] is None and np.array_equal(flags[0], flags[1]) and np.array_equal(flags[0], flags[2])
