@@ -152,9 +152,8 @@ PLANS = {
         max_steps=12, videos=1,
     ),
     "demo": ExperimentPlan(
-        "demo", human_episodes=30, robot_sets=(30,), training="quick", methods=(Method("mxt"), Method("mxt", True)),
-        train_steps=1000, pretrain_steps=500, rollouts=8, ood_rollouts=4, max_steps=360, videos=1, workers=2,
-        lr_scale=6.0, robot_action_noise=0.01,
+        "demo", human_episodes=12, robot_sets=(6,), training="smoke", methods=(Method("mxt"), Method("mxt", True)),
+        train_steps=60, rollouts=2, ood_rollouts=2, max_steps=300, videos=1,
     ),
     "demo-smoke": ExperimentPlan(
         "demo-smoke", human_episodes=2, robot_sets=(2,), training="smoke", methods=(Method("mxt"), Method("mxt", True)),
