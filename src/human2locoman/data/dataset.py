@@ -59,9 +59,10 @@ class DataConfig:
     ``"off"`` decodes every sample. ``skip_bad``: skip unreadable episodes with a warning.
     ``dataset_weights``: one weight per directory, the share of samples drawn from it (default:
     proportional to its frames). ``std_floor``: lower bound of every normalisation std.
-    ``drop_idle``: no sample starts where the whole action chunk equals its first action within ``IDLE_TOLERANCE``
-    (the demonstration waits there): a policy shown only waiting in a state it cannot tell apart from the
-    other moments of that wait would wait there forever; the frames still feed other samples' chunks.
+    ``drop_idle``: no sample starts where the demonstration waits unobservably (:func:`idle_starts`: the whole
+    action chunk stays at its first action and the observed gripper stays still): a policy shown only waiting in
+    a state it cannot tell apart from the other moments of that wait would wait there forever; the frames
+    still feed other samples' chunks.
     ``future_images``: each sample also carries ``future.<view>``, the view's frame at the chunk's last
     step ``min(t + chunk_size - 1, T - 1)`` with the same augmentation (HIT's future-feature target).
     """
@@ -164,12 +165,17 @@ def read_record(path: Path, directory: int, registry: Registry) -> EpisodeRecord
     return EpisodeRecord(path, directory, embodiment.name, length, views, signature, vectors, masks)
 
 
+def chunk_rows(length: int, chunk_size: int) -> np.ndarray:
+    """``(T, h)`` int: the frames of every chunk of a ``length``-frame episode, ``min(t + k, T - 1)``."""
+    return np.minimum(np.arange(length)[:, None] + np.arange(chunk_size)[None, :], length - 1)
+
+
 def relative_chunks(record: EpisodeRecord, modality: str, chunk_size: int) -> np.ndarray:
     """``(T * h, D)``: every chunk of action ``modality`` relative to the observation at its start,
     ``a[min(t + k, T - 1)] - o[t]`` for all ``t < T``, ``k < h`` (what a relative modality is normalised on)."""
     actions = record.vectors[f"action.{modality}"]
     observed = record.vectors[f"obs.{representation.RELATIVE_TO[modality]}"]
-    rows = np.minimum(np.arange(record.length)[:, None] + np.arange(chunk_size)[None, :], record.length - 1)
+    rows = chunk_rows(record.length, chunk_size)
     return representation.to_relative(actions[rows], observed[:, None, :]).reshape(-1, actions.shape[-1])
 
 
@@ -177,7 +183,7 @@ def idle_starts(record: EpisodeRecord, chunk_size: int) -> np.ndarray:
     """``(T,)`` bool: frames whose chunk of every action modality stays at its first action and whose observed
     gripper stays where it is over the chunk (``IDLE_TOLERANCE``, ``IDLE_OBSERVED``): a wait the observation cannot tell
     apart from its other moments. A wait for the gripper to open or close is not idle: the gripper shows it."""
-    rows = np.minimum(np.arange(record.length)[:, None] + np.arange(chunk_size)[None, :], record.length - 1)
+    rows = chunk_rows(record.length, chunk_size)
     idle = np.ones(record.length, dtype=bool)
     for key, values in record.vectors.items():
         tolerance = IDLE_OBSERVED[1] if key == IDLE_OBSERVED[0] else IDLE_TOLERANCE

@@ -66,12 +66,12 @@ def build_loaders(
 ) -> Loaders:
     """Training and validation loaders over the episodes of ``dirs`` (each directory one dataset).
 
-        ``embodiments`` restricts which embodiments are loaded. ``statistics`` (e.g. a checkpoint's, to
-        resume) replaces fitting them on the training split. The validation loader (None when
-        ``data.val_fraction`` leaves no episode out) runs without augmentation in a fixed order that spreads every
+    ``embodiments`` restricts which embodiments are loaded. ``statistics`` (e.g. a checkpoint's, to
+    resume) replaces fitting them on the training split. The validation loader (None when
+    ``data.val_fraction`` leaves no episode out) runs without augmentation in a fixed order that spreads every
     prefix of batches over all held-out episodes and time steps (``ValidationBatchSampler``). Batches
-        and augmentation derive from ``seed`` only, so ranks with the same seed draw the same global batches
-        (slice them per rank); the frame cache is built once under a file lock when ranks start together.
+    and augmentation derive from ``seed`` only, so ranks with the same seed draw the same global batches
+    (slice them per rank); the frame cache is built once under a file lock when ranks start together.
     """
     registry = registry or default_registry()
     if batch_size < 1 or num_workers < 0:

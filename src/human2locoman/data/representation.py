@@ -7,9 +7,8 @@ gripper 2 -> 2.
 
 Actions may also be learned relative to the observation (``DataConfig.relative_actions``): a chunk's
 actions minus the value of the same layout observed at the chunk's start (``RELATIVE_TO``), in the learning
-representation, where a
-difference of rot6d vectors is continuous and adding it back gives a valid rotation after ``decode``'s
-Gram-Schmidt.
+representation, where a difference of rot6d vectors is continuous and adding it back gives a valid
+rotation after ``decode``'s Gram-Schmidt.
 """
 
 from __future__ import annotations

@@ -8,20 +8,19 @@ demonstration did. A policy that fails where its replay succeeds has a learning 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
 
 import numpy as np
 
-from human2locoman.errors import ConfigError, DataError
+from human2locoman.errors import ConfigError
 from human2locoman.teleop.robots import Observation
 
 
 class ReplayPolicy:
     """``predict_chunk`` returns the next ``chunk_size`` recorded actions, ignoring the observation.
 
-    ``actions``: ``{modality: (T, raw_dim)}`` in physical units. The n-th call since :meth:`reset` returns
-    steps ``n * chunk_size ..`` (the last action repeated past the end), so the runner must re-plan every
-    ``chunk_size`` steps and run synchronously.
+    ``actions``: ``{modality: (T, raw_dim)}`` in physical units. The n-th call returns steps
+    ``n * chunk_size ..`` (the last action repeated past the end), so the runner must re-plan every
+    ``chunk_size`` steps and run synchronously; one replay drives one rollout.
     """
 
     def __init__(self, actions: Mapping[str, np.ndarray], chunk_size: int) -> None:
@@ -33,21 +32,6 @@ class ReplayPolicy:
         self.actions = {m: np.asarray(a, dtype=np.float64) for m, a in actions.items()}
         self.length = lengths.pop()
         self.chunk_size = chunk_size
-        self.calls = 0
-
-    @classmethod
-    def from_episode(cls, path: str | Path, modalities: tuple[str, ...], chunk_size: int) -> ReplayPolicy:
-        """The ``actions/<modality>`` streams of episode file ``path``."""
-        from human2locoman.data.episode import EpisodeFile
-
-        with EpisodeFile(path) as episode:
-            _, actions, _, _ = episode.vectors()
-        missing = [m for m in modalities if m not in actions]
-        if missing:
-            raise DataError(path, f"no recorded actions for {missing}", key="actions")
-        return cls({m: actions[m] for m in modalities}, chunk_size)
-
-    def reset(self) -> None:
         self.calls = 0
 
     def predict_chunk(self, observation: Observation) -> dict[str, np.ndarray]:

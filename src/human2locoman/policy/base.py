@@ -11,7 +11,7 @@ import dataclasses
 import types
 import typing
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, ClassVar, Literal, Self
 
 import numpy as np
@@ -28,10 +28,6 @@ PARAMETER_GROUPS = ("trunk", "tokenizers", "detokenizers")
 LossKind = Literal["l1", "smooth_l1"]
 
 
-def _conv_widths() -> tuple[int, ...]:
-    return (32, 32, 64, 64)
-
-
 @dataclass
 class PolicyConfig:
     """Options every policy has: the action loss and the image encoder.
@@ -43,7 +39,7 @@ class PolicyConfig:
     loss: LossKind = "l1"
     smooth_l1_beta: float = 0.05
     backbone: BackboneName = "resnet18"
-    conv_widths: tuple[int, ...] = field(default_factory=_conv_widths)
+    conv_widths: tuple[int, ...] = (32, 32, 64, 64)
     backbone_norm: BackboneNorm = "batch"
     pretrained_backbone: str | None = None
     channels_last: bool = False

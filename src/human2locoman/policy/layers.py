@@ -108,25 +108,32 @@ class ResNet18Features(nn.Sequential):
         The folded convolution computes ``bn(conv(x))`` in one step; a GroupNorm backbone is left as it is.
         """
         from torchvision.models.resnet import BasicBlock
-        from torchvision.ops import FrozenBatchNorm2d
 
-        if self.training:
-            raise RuntimeError("fold_batchnorm needs the backbone in eval mode (it uses the running statistics)")
         pairs: list[tuple[nn.Module, str, str]] = [(self, "0", "1")]
         for block in self.modules():
             if isinstance(block, BasicBlock):
                 pairs += [(block, "conv1", "bn1"), (block, "conv2", "bn2")]
                 if block.downsample is not None:
                     pairs.append((block.downsample, "0", "1"))
-        for parent, conv_name, norm_name in pairs:
-            norm = getattr(parent, norm_name)
-            if isinstance(norm, nn.BatchNorm2d | FrozenBatchNorm2d):
-                conv = getattr(parent, conv_name)
-                mean, var = typing.cast(Tensor, norm.running_mean), typing.cast(Tensor, norm.running_var)
-                conv.weight, conv.bias = fuse_conv_bn_weights(
-                    conv.weight, conv.bias, mean, var, norm.eps, norm.weight, norm.bias
-                )
-                setattr(parent, norm_name, nn.Identity())
+        fold_batchnorm_pairs(self, pairs)
+
+
+def fold_batchnorm_pairs(backbone: nn.Module, pairs: Sequence[tuple[nn.Module, str, str]]) -> None:
+    """Fold each ``(parent, conv_name, norm_name)`` eval-mode BatchNorm into its convolution, in place; the norm
+    becomes an identity (a GroupNorm is left as it is). ``backbone`` must be in eval mode (running statistics)."""
+    from torchvision.ops import FrozenBatchNorm2d
+
+    if backbone.training:
+        raise RuntimeError("fold_batchnorm needs the backbone in eval mode (it uses the running statistics)")
+    for parent, conv_name, norm_name in pairs:
+        norm = getattr(parent, norm_name)
+        if isinstance(norm, nn.BatchNorm2d | FrozenBatchNorm2d):
+            conv = getattr(parent, conv_name)
+            mean, var = typing.cast(Tensor, norm.running_mean), typing.cast(Tensor, norm.running_var)
+            conv.weight, conv.bias = fuse_conv_bn_weights(
+                conv.weight, conv.bias, mean, var, norm.eps, norm.weight, norm.bias
+            )
+            setattr(parent, norm_name, nn.Identity())
 
 
 def resnet18_features(norm: BackboneNorm = "batch", pretrained: str | None = None) -> ResNet18Features:
@@ -189,18 +196,7 @@ class ConvFeatures(nn.Sequential):
 
     def fold_batchnorm(self) -> None:
         """Fold every eval-mode BatchNorm into the convolution before it, in place (inference only)."""
-        from torchvision.ops import FrozenBatchNorm2d
-
-        if self.training:
-            raise RuntimeError("fold_batchnorm needs the backbone in eval mode (it uses the running statistics)")
-        for index in range(1, len(self), 3):
-            norm, conv = self[index], typing.cast(nn.Conv2d, self[index - 1])
-            if isinstance(norm, nn.BatchNorm2d | FrozenBatchNorm2d):
-                mean, var = typing.cast(Tensor, norm.running_mean), typing.cast(Tensor, norm.running_var)
-                conv.weight, conv.bias = fuse_conv_bn_weights(
-                    conv.weight, conv.bias, mean, var, norm.eps, norm.weight, norm.bias
-                )
-                self[index] = nn.Identity()
+        fold_batchnorm_pairs(self, [(self, str(i - 1), str(i)) for i in range(1, len(self), 3)])
 
 
 def image_backbone(
@@ -210,7 +206,8 @@ def image_backbone(
     if name == "conv":
         if pretrained is not None:
             raise ConfigError("policy.pretrained_backbone is a ResNet-18 state dict: it needs backbone 'resnet18'")
-        return ConvFeatures(conv_widths, norm), conv_widths[-1]
+        net = ConvFeatures(conv_widths, norm)
+        return net, net.channels
     return resnet18_features(norm, pretrained), RESNET18_CHANNELS
 
 
