@@ -19,7 +19,7 @@ from human2locoman.data.episode import (
     EpisodeFile,
     eef_to_body,
     list_episodes,
-    next_episode_index,
+    next_episode_path,
     read_episode,
     write_episode,
 )
@@ -171,18 +171,31 @@ def test_crash_mid_write_leaves_no_episode_and_keeps_the_previous(tmp_path: Path
     assert_same_vectors(read_episode(target).proprio, previous.proprio)
 
 
-def test_next_episode_index_ignores_temp_and_corrupt_trailing_files(tmp_path: Path) -> None:
-    assert next_episode_index(tmp_path / "absent") == 0
-    assert next_episode_index(tmp_path) == 0
+def test_next_episode_path_skips_temp_files_and_moves_unreadable_trailing_files_aside(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    assert next_episode_path(tmp_path / "absent") == tmp_path / "absent" / "episode_0.hdf5"
+    assert next_episode_path(tmp_path) == tmp_path / "episode_0.hdf5"
     for i in (0, 1, 9):
         write_episode(tmp_path / schema.episode_name(i), make_episode("human_unimanual_right", 3, seed=i))
-    assert next_episode_index(tmp_path) == 10
+    assert next_episode_path(tmp_path) == tmp_path / "episode_10.hdf5"
     (tmp_path / ".episode_10.hdf5.tmp-4242").write_bytes(b"half an episode")
-    (tmp_path / "episode_10.hdf5").write_bytes(b"\x00garbage" * 10)
+    garbage = b"\x00garbage" * 10
+    (tmp_path / "episode_10.hdf5").write_bytes(garbage)
     good = (tmp_path / "episode_9.hdf5").read_bytes()
-    (tmp_path / "episode_11.hdf5").write_bytes(good[: len(good) // 2])
-    assert next_episode_index(tmp_path) == 10
-    assert [p.name for p in list_episodes(tmp_path)] == [f"episode_{i}.hdf5" for i in (0, 1, 9, 10, 11)]
+    (tmp_path / "episode_11.hdf5").write_bytes(good[: len(good) // 2])  # a truncated copy
+    with caplog.at_level("WARNING"):
+        assert next_episode_path(tmp_path) == tmp_path / "episode_10.hdf5"
+    assert not (tmp_path / "episode_10.hdf5").exists() and not (tmp_path / "episode_11.hdf5").exists()
+    aside = {p.name.split(".unreadable-")[0]: p for p in tmp_path.glob("episode_*.hdf5.unreadable-*")}
+    assert sorted(aside) == ["episode_10.hdf5", "episode_11.hdf5"]
+    assert aside["episode_10.hdf5"].read_bytes() == garbage
+    assert aside["episode_11.hdf5"].read_bytes() == good[: len(good) // 2]
+    assert len(caplog.records) == 2 and all("moved aside" in r.getMessage() for r in caplog.records)
+    assert [p.name for p in list_episodes(tmp_path)] == [f"episode_{i}.hdf5" for i in (0, 1, 9)]
+    (tmp_path / "episode_10.hdf5").write_bytes(garbage)  # the same name turns up unreadable again
+    assert next_episode_path(tmp_path) == tmp_path / "episode_10.hdf5"
+    assert len(list(tmp_path.glob("episode_10.hdf5.unreadable-*"))) == 2, "an earlier one is never replaced"
 
 
 def test_list_episodes_errors_and_single_file(tmp_path: Path) -> None:

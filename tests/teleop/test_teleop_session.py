@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from human2locoman.cli import main
-from human2locoman.data.episode import list_episodes, next_episode_index, read_episode
+from human2locoman.data.episode import list_episodes, next_episode_path, read_episode
 from human2locoman.data.validate import check_episode
 from human2locoman.embodiments import default_registry
 from human2locoman.teleop.loop import LoopConfig, TeleopLoop
@@ -83,9 +83,20 @@ def test_a_recorder_killed_mid_episode_leaves_finished_episodes_valid(tmp_path: 
     assert [p.name for p in finished] == [f"episode_{i}.hdf5" for i in range(len(finished))]
     for path in finished:
         assert check_episode(path) == []
-    assert next_episode_index(out) == len(finished)
+    assert next_episode_path(out) == out / f"episode_{len(finished)}.hdf5"
     assert main(teleop_args(out, "--episodes", "1", "--episode-s", "0.5")) == 0
     assert check_episode(out / f"episode_{len(finished)}.hdf5") == []
+
+
+def test_an_unreadable_episode_file_is_moved_aside_not_replaced(tmp_path: Path) -> None:
+    out = tmp_path / "episodes"
+    out.mkdir()
+    truncated = b"\x89HDF\r\n\x1a\n" + b"\x00" * 64
+    (out / "episode_0.hdf5").write_bytes(truncated)
+    assert main(teleop_args(out, "--episodes", "1", "--episode-s", "0.5")) == 0
+    assert check_episode(out / "episode_0.hdf5") == []
+    [aside] = out.glob("episode_0.hdf5.unreadable-*")
+    assert aside.read_bytes() == truncated
 
 
 def test_cli_records_a_stream_and_replays_it_to_the_same_episodes(tmp_path: Path) -> None:

@@ -7,9 +7,11 @@ construction, arrays and single frames on demand), which is what datasets use. I
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 import os
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -281,23 +283,32 @@ def list_episodes(path: str | Path) -> list[Path]:
     return [p for _, p in sorted(found)]
 
 
-def next_episode_index(directory: str | Path) -> int:
-    """One past the last readable ``episode_{n}.hdf5`` in ``directory`` (0 when there is none).
+def next_episode_path(directory: str | Path) -> Path:
+    """Where the next episode of ``directory`` goes: ``episode_{n}.hdf5``, one past the last readable episode.
 
-    Temporary files are not episodes; an unreadable file after the last good one is logged and its
-    index reused.
+    Temporary files are not episodes. An unreadable file after the last readable one (a truncated copy, a
+    foreign file) is never replaced: it is moved aside to ``<name>.unreadable-<time>``, with a warning.
     """
     directory = Path(directory)
     if not directory.is_dir():
-        return 0
+        return directory / schema.episode_name(0)
     for episode in reversed(list_episodes(directory)):
         try:
             open_hdf5(episode).close()
-        except DataError:
-            log.warning("%s is not a readable episode; its index will be reused", episode)
+        except DataError as exc:
+            aside = _aside(episode, "unreadable")
+            os.rename(episode, aside)
+            log.warning("%s moved aside to %s: %s", episode, aside.name, exc)
             continue
-        return int(schema.episode_index(episode.name) or 0) + 1
-    return 0
+        return directory / schema.episode_name(int(schema.episode_index(episode.name) or 0) + 1)
+    return directory / schema.episode_name(0)
+
+
+def _aside(path: Path, why: str) -> Path:
+    """A free name beside ``path`` that says ``why`` it was moved there: ``<name>.<why>-<UTC time>[-<k>]``."""
+    stem = f"{path.name}.{why}-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}"
+    candidates = (path.with_name(stem if k == 0 else f"{stem}-{k}") for k in itertools.count())
+    return next(c for c in candidates if not c.exists() and not c.is_symlink())
 
 
 def open_hdf5(path: Path) -> h5py.File:

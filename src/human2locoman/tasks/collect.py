@@ -210,8 +210,7 @@ def tried_seeds(out: Path) -> dict[int, dict[str, Any]]:
 def collect(config: CollectConfig) -> list[dict[str, Any]]:
     """Generate ``config.episodes`` successful demonstrations in ``config.out`` (counting those already there);
     returns the log entries of this run."""
-    from human2locoman.data.episode import next_episode_index
-    from human2locoman.data.schema import episode_name
+    from human2locoman.data.episode import next_episode_path
 
     out = config.out
     out.mkdir(parents=True, exist_ok=True)
@@ -238,7 +237,7 @@ def collect(config: CollectConfig) -> list[dict[str, Any]]:
             if outcome.path is not None:
                 target_dir = out if outcome.result.success else out / FAILED_DIR
                 target_dir.mkdir(exist_ok=True)
-                target = target_dir / episode_name(next_episode_index(target_dir))
+                target = next_episode_path(target_dir)
                 shutil.move(str(outcome.path), target)
                 entry["file"] = str(target.relative_to(out))
             if not outcome.result.success:

@@ -9,9 +9,10 @@ Per step ``t`` it stores the observation the command was computed from and the c
   landmarks in the unified frame (``right_hand_joints`` / ``left_hand_joints``, 75 each), images from the
   observation.
 
-Saving takes the next index after the last readable episode, so numbering resumes after a crash; a
-crash, kill or power cut while recording loses only the episode in progress (nothing is on disk until
-the atomic rename).
+Saving takes the next index after the last readable episode, so numbering resumes after a crash (an
+unreadable file in the way is moved aside, never replaced: ``data.episode.next_episode_path``); a crash,
+kill or power cut while recording loses only the episode in progress (nothing is on disk until the atomic
+rename).
 """
 
 from __future__ import annotations
@@ -23,8 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from human2locoman.data.episode import Episode, eef_to_body, next_episode_index, write_episode
-from human2locoman.data.schema import episode_name
+from human2locoman.data.episode import Episode, eef_to_body, next_episode_path, write_episode
 from human2locoman.embodiments import Embodiment
 from human2locoman.errors import ConfigError
 from human2locoman.teleop.mapping import BODY, COMMAND_DIM
@@ -96,7 +96,7 @@ class EpisodeRecorder:
             self.discard()
             return None
         episode = self._episode(self._seed)
-        path = self.out_dir / episode_name(next_episode_index(self.out_dir))
+        path = next_episode_path(self.out_dir)
         write_episode(path, episode, compress=self.compress)
         LOG.info("saved %s (%d steps)", path, episode.length)
         self._steps, self._images, self._seed = [], {}, None
