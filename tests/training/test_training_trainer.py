@@ -12,6 +12,7 @@ import pytest
 import torch
 from h2l_train_helpers import TinyPolicy, make_dataset, tiny_config
 
+from human2locoman.errors import ConfigError
 from human2locoman.training import checkpoint as ckpt
 from human2locoman.training.trainer import CoTrainBatches, Trainer, TrainingDivergedError, select_embodiments
 
@@ -54,6 +55,20 @@ def test_resume_repeats_the_uninterrupted_run(tmp_path: Path) -> None:
     for key in a:
         torch.testing.assert_close(a[key], b[key], rtol=1e-6, atol=1e-7)
     assert ckpt.read_meta(tmp_path / "split" / "checkpoints" / "last").step == 10
+
+
+def test_resume_refuses_a_config_change_that_breaks_the_exact_resume(tmp_path: Path) -> None:
+    data = make_dataset(tmp_path, "locoman_unimanual_right", episodes=3, length=10)
+    Trainer(tiny_config(steps=2), [data], tmp_path / "run", progress=False).fit()
+    changed = tiny_config(steps=4, batch_size=2, optimizer={"lr": 1e-3, "weight_decay": 1e-4}, log_every=1)
+    with pytest.raises(ConfigError) as info:
+        Trainer(changed, [data], tmp_path / "run", resume=True, progress=False).fit()
+    message = str(info.value)
+    assert "batch_size 4 -> 2" in message and "optimizer.lr 0.003 -> 0.001" in message and "\n" not in message
+    assert "steps 2 -> 4" not in message and "log_every" not in message, "resumable keys pass"
+    assert ckpt.read_meta(tmp_path / "run" / "checkpoints" / "last").step == 2
+    resumed = Trainer(changed, [data], tmp_path / "run", resume=True, accept_changes=True, progress=False).fit()
+    assert resumed.start_step == 2 and ckpt.read_meta(tmp_path / "run" / "checkpoints" / "last").step == 4
 
 
 def test_resume_without_checkpoint_is_a_config_error(tmp_path: Path) -> None:

@@ -177,6 +177,19 @@ class TrainConfig:
         return dataclasses.asdict(self)
 
 
+def config_changes(old: Mapping[str, Any], new: Mapping[str, Any], where: str = "") -> list[tuple[str, Any, Any]]:
+    """``(dotted key, old value, new value)`` of every leaf that differs between two plain config mappings."""
+    changes = []
+    for key in sorted({*old, *new}, key=str):
+        path = f"{where}.{key}" if where else str(key)
+        a, b = old.get(key), new.get(key)
+        if isinstance(a, Mapping) and isinstance(b, Mapping):
+            changes += config_changes(a, b, path)
+        elif a != b:
+            changes.append((path, a, b))
+    return changes
+
+
 def from_dict(cls: type[Any], raw: Mapping[str, Any], where: str = "") -> Any:
     """Build dataclass ``cls`` from ``raw``, recursing into nested dataclass fields.
 

@@ -10,6 +10,7 @@ curve of an uninterrupted one.
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 import math
 import random
@@ -34,7 +35,7 @@ from human2locoman.policy.base import Policy
 from human2locoman.policy.registry import build_policy, make_config, policy_classes
 from human2locoman.training import checkpoint as ckpt
 from human2locoman.training import distributed as dist_utils
-from human2locoman.training.config import TrainConfig, from_dict
+from human2locoman.training.config import TrainConfig, config_changes, from_dict, train_config
 from human2locoman.training.logging import RunLogger
 from human2locoman.training.optim import adamw
 from human2locoman.training.precision import Precision, resolve_device, resolve_precision
@@ -47,6 +48,13 @@ BEST = "best"
 INJECTED_MODEL_KEYS = ("trunk_dropout", "dropout", "channels_last")
 """Policy config keys the trainer sets from its own ``trunk_dropout`` (``dropout`` where a policy has no
 ``trunk_dropout``, as HIT) and ``channels_last``."""
+RESUMABLE_KEYS = (
+    "steps", "eval_every", "eval_batches", "checkpoint_every", "keep_checkpoints", "log_every", "num_workers",
+    "description", "init", "data.cache", "data.cache_dir",
+)  # fmt: skip
+"""Config keys a resumed run may change: ``steps`` (train longer) and those that do not enter the training
+computation (validation, logging and checkpoint intervals, data loading; ``init`` is read by a fresh run only).
+Any other change breaks the exact resume and is refused unless the trainer is told to ``accept_changes``."""
 
 Batch = dict[str, dict[str, Tensor]]
 
@@ -195,7 +203,8 @@ class Trainer:
 
     ``run_dir`` receives ``checkpoints/last``, ``checkpoints/best`` (lowest validation loss), with
     ``keep_checkpoints`` also ``checkpoints/step_<n>`` at every checkpoint step (weights only), and
-    ``tensorboard/``. ``resume`` continues from ``checkpoints/last`` (model, optimizer, step, RNG states).
+    ``tensorboard/``. ``resume`` continues from ``checkpoints/last`` (model, optimizer, step, RNG states) with
+    the same config but for :data:`RESUMABLE_KEYS`, or any config with ``accept_changes``.
     """
 
     def __init__(
@@ -205,6 +214,7 @@ class Trainer:
         run_dir: str | Path,
         *,
         resume: bool = False,
+        accept_changes: bool = False,
         progress: bool = True,
         registry: Registry | None = None,
     ) -> None:
@@ -212,6 +222,7 @@ class Trainer:
         self.data_dirs = [Path(d) for d in data_dirs]
         self.run_dir = Path(run_dir)
         self.resume = resume
+        self.accept_changes = accept_changes
         self.progress = progress
         self.registry = registry or default_registry()
         self.context = dist_utils.env_context()
@@ -309,6 +320,7 @@ class Trainer:
 
     def _fit(self) -> TrainResult:
         c, context, device = self.config, self.context, self.device
+        resumed = self._resume_meta() if self.resume else None
         loaders = self._build_loaders()
         policy = self._build_policy(loaders)
         if c.init.checkpoint is not None and not self.resume:
@@ -318,8 +330,8 @@ class Trainer:
         trainable = [p for p in policy.parameters() if p.requires_grad]
         optimizer = adamw(trainable, c.optimizer.lr, c.optimizer.weight_decay, device)
         start_step, best, rng_states = 0, None, None
-        if self.resume:
-            start_step, best, rng_states = self._restore(policy, optimizer)
+        if resumed is not None:
+            start_step, best, rng_states = self._restore(resumed, policy, optimizer)
         model = dist_utils.wrap_model(policy, context, device)
         result = TrainResult(start_step=start_step, steps=c.steps, best_val_loss=best, run_dir=self.run_dir)
         if start_step >= c.steps:
@@ -419,9 +431,9 @@ class Trainer:
         meta.rng_states = states
         ckpt.save_checkpoint(self.checkpoint_dir / name, policy, meta, optimizer)
 
-    def _restore(
-        self, policy: Policy, optimizer: torch.optim.Optimizer
-    ) -> tuple[int, float | None, list[dict[str, Any]]]:
+    def _resume_meta(self) -> ckpt.CheckpointMeta:
+        """``checkpoints/last``'s metadata, refused when its model or (unless ``accept_changes``) its config
+        differs from this run's beyond :data:`RESUMABLE_KEYS`."""
         last = self.checkpoint_dir / LAST
         try:
             meta = ckpt.read_meta(last)
@@ -431,6 +443,24 @@ class Trainer:
             raise ConfigError(
                 f"--resume: {last} holds a '{meta.model_name}' model, the config asks '{self.config.model.name}'"
             )
+        before = json.loads(json.dumps(train_config(meta.train_config).to_dict()))
+        now = json.loads(json.dumps(self.config.to_dict()))  # tuples as lists, as in the checkpoint
+        changes = [
+            f"{key} {old} -> {new}"
+            for key, old, new in config_changes(before, now)
+            if not any(key == k or key.startswith(f"{k}.") for k in RESUMABLE_KEYS)
+        ]
+        if changes and not self.accept_changes:
+            raise ConfigError(
+                f"--resume: {last} was trained with other settings ({', '.join(changes)}); an exact resume needs "
+                "the same: drop the change, use another --out, or --overwrite to resume with it"
+            )
+        return meta
+
+    def _restore(
+        self, meta: ckpt.CheckpointMeta, policy: Policy, optimizer: torch.optim.Optimizer
+    ) -> tuple[int, float | None, list[dict[str, Any]]]:
+        last = self.checkpoint_dir / LAST
         ckpt.load_weights(policy, ckpt.read_tensors(last), str(last))
         ckpt.load_optimizer_state(optimizer, policy, ckpt.read_tensors(last, ckpt.OPTIMIZER_FILE), str(last))
         log.info("resuming from %s at step %d", last, meta.step)
