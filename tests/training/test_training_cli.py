@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import re
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -141,3 +142,15 @@ def test_finetuning_without_init_warns_once_naming_init(
     warnings = [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING]
     assert len(warnings) == int(warned)
     assert all("--init" in w and preset in w and "\n" not in w for w in warnings)
+
+
+def test_a_batch_larger_than_the_training_samples_is_refused_before_loading_a_batch(
+    tmp_path: Path, datasets: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = str(datasets["locoman_unimanual_right"])
+    args = ["train", "--preset", "mxt-scratch-smoke", "--data", data, "--out", str(tmp_path / "r"), *SMOKE]
+    assert main([*args, "--batch-size", "1000"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert re.search(r"batch_size 1000 is larger than the \d+ training samples", err) and data in err, err
+    assert not (tmp_path / "r" / "checkpoints").exists()

@@ -64,7 +64,8 @@ def build_loaders(
     registry: Registry | None = None,
     progress: bool = True,
 ) -> Loaders:
-    """Training and validation loaders over the episodes of ``dirs`` (each directory one dataset).
+    """Training and validation loaders over the episodes of ``dirs`` (each directory one dataset); a
+    ``batch_size`` larger than the training samples is refused before any batch is drawn.
 
     ``embodiments`` restricts which embodiments are loaded. ``statistics`` (e.g. a checkpoint's, to
     resume) replaces fitting them on the training split. The validation loader (None when
@@ -89,6 +90,10 @@ def build_loaders(
         fitted = ((r.embodiment, statistics_vectors(r, data), r.masks) for r in train)
         statistics = Statistics.fit(fitted, std_floor=data.std_floor)
     train_dataset = EpisodeDataset(train, statistics, data, frames, augment=True, seed=seed)
+    if batch_size > len(train_dataset):
+        where = ", ".join(str(d) for d in dirs)
+        raise ConfigError(f"batch_size {batch_size} is larger than the {len(train_dataset)} training samples "
+                          f"of {where}; lower --batch-size")  # fmt: skip
     train_sampler = EmbodimentBatchSampler(train_dataset, batch_size, seed=seed, weights=data.dataset_weights)
     train_loader = _data_loader(train_dataset, train_sampler, num_workers, seed)
     val_dataset = val_loader = None
