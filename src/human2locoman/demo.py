@@ -12,6 +12,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from human2locoman import outdir
+
 PRESETS = {"quick": "demo", "smoke": "demo-smoke"}
 """``h2l demo --preset`` -> the experiment plan it runs."""
 TASK, MODE = "toy_collection", "unimanual-right"
@@ -25,8 +27,9 @@ def _handler(args: argparse.Namespace) -> int:
     from human2locoman.experiment.run import Experiment, run_experiment
 
     out = Path(args.out)
-    experiment = Experiment(get_plan(PRESETS[args.preset]), TASK, MODE, out, args.seed, not args.no_progress)
-    log_outputs(out, run_experiment(experiment))
+    with outdir.claim(out):
+        experiment = Experiment(get_plan(PRESETS[args.preset]), TASK, MODE, out, args.seed, not args.no_progress)
+        log_outputs(out, run_experiment(experiment))
     return 0
 
 

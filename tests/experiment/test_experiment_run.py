@@ -97,3 +97,40 @@ def test_verdict_compares_pretrained_with_scratch_overall_and_ood() -> None:
         "- 20 robot trajectories: SR overall 0% vs 0% (equal), OOD 0% vs 0% (equal); "
         "best robot validation loss 0.2500 vs 0.5000 (pretraining lower)."
     ]
+
+
+def fake_evaluated(out: Path, experiment: Experiment) -> None:
+    """``out`` as an experiment of ``experiment``'s plan left it: its plan, results and evaluation."""
+    plan = experiment.plan
+    (out / "eval").mkdir(parents=True)
+    (out / "plan.json").write_text(json.dumps(experiment.to_dict()))
+    labels = [experiment.label(m, n) for n in plan.robot_sets for m in plan.methods]
+    for method, size in [(m, n) for n in plan.robot_sets for m in plan.methods]:
+        experiment.run_dir(method, size).mkdir(parents=True)
+        (experiment.run_dir(method, size) / "result.json").write_text("{}")
+    settings = {"rollouts": plan.rollouts, "ood_rollouts": plan.ood_rollouts, "fps": plan.fps,
+                "max_steps": plan.max_steps, "replan_every": plan.replan_every}  # fmt: skip
+    eval_json = {"seed": experiment.seed, "settings": settings, "checkpoints": [{"label": label} for label in labels]}
+    (out / "eval" / "eval.json").write_text(json.dumps(eval_json))
+
+
+def test_another_plan_does_not_replace_a_finished_evaluation_without_overwrite(tmp_path: Path) -> None:
+    fake_evaluated(tmp_path, Experiment(get_plan("smoke"), TASK, MODE, tmp_path))
+    before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    with pytest.raises(ConfigError, match="holds the results of an earlier run") as caught:
+        run_experiment(Experiment(get_plan("smoke", ablation=True), TASK, MODE, tmp_path, progress=False))
+    message = str(caught.value)
+    assert "plan.methods" in message and "--overwrite" in message and "\n" not in message
+    assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
+
+
+def test_an_evaluation_with_other_rollout_settings_is_not_counted_as_done(tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    from human2locoman.experiment.run import evaluated
+
+    experiment = Experiment(get_plan("smoke"), TASK, MODE, tmp_path)
+    fake_evaluated(tmp_path, experiment)
+    assert evaluated(experiment)
+    more = Experiment(replace(experiment.plan, rollouts=experiment.plan.rollouts + 1), TASK, MODE, tmp_path)
+    assert not evaluated(more)

@@ -144,6 +144,37 @@ def test_finetuning_without_init_warns_once_naming_init(
     assert all("--init" in w and preset in w and "\n" not in w for w in warnings)
 
 
+def test_a_finished_run_is_kept_unless_resumed_or_overwritten(
+    tmp_path: Path, datasets: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = tmp_path / "run"
+    args = ["train", "--preset", "mxt-scratch-smoke", "--data", str(datasets["locoman_unimanual_right"]),
+            "--out", str(run), *SMOKE]  # fmt: skip
+    assert main([*args, "--steps", "2"]) == 0
+    checkpoints = run / "checkpoints"
+    written = {p: p.stat().st_mtime_ns for p in checkpoints.rglob("*") if p.is_file()}
+    capsys.readouterr()
+
+    assert main([*args, "--steps", "2"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(checkpoints / "last") in err, err
+    assert "--resume" in err and "another --out" in err and "--overwrite" in err
+    assert {p: p.stat().st_mtime_ns for p in written} == written, "nothing replaced"
+
+    assert main([*args, "--steps", "2", "--resume", "--batch-size", "3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "batch_size 2 -> 3" in err and "--overwrite" in err, err
+    assert {p: p.stat().st_mtime_ns for p in written} == written
+
+    assert main([*args, "--steps", "3", "--resume"]) == 0  # training longer is what resume is for
+    assert ckpt.read_meta(checkpoints / "last").step == 3
+    assert main([*args, "--steps", "4", "--resume", "--batch-size", "3", "--overwrite"]) == 0
+    meta = ckpt.read_meta(checkpoints / "last")
+    assert meta.step == 4 and meta.train_config["batch_size"] == 3
+    assert main([*args, "--steps", "1", "--overwrite"]) == 0  # a new run from step 0 in the same folder
+    assert ckpt.read_meta(checkpoints / "last").step == 1
+
+
 def test_a_batch_larger_than_the_training_samples_is_refused_before_loading_a_batch(
     tmp_path: Path, datasets: dict[str, Path], capsys: pytest.CaptureFixture[str]
 ) -> None:

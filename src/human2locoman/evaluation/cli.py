@@ -7,6 +7,8 @@ import logging
 from pathlib import Path
 from typing import Any
 
+from human2locoman import outdir
+
 LOG = logging.getLogger(__name__)
 
 
@@ -15,7 +17,7 @@ def register(subparsers: Any) -> None:
         "eval",
         help="evaluate checkpoints by closed-loop rollouts in the simulation",
         description="Roll out each checkpoint on in- and out-of-distribution objects; write eval.json, "
-        "summary.md, substeps.png and videos into --out.",
+        "summary.md, substeps.png and videos into --out (one that holds a report needs --overwrite).",
     )
     parser.add_argument("--checkpoint", nargs="+", required=True, metavar="CKPT",
                         help="checkpoint directories, each PATH or LABEL=PATH")  # fmt: skip
@@ -35,11 +37,19 @@ def register(subparsers: Any) -> None:
                         help="temporal ensembling, weights exp(-M i) (default: off)")  # fmt: skip
     parser.add_argument("--device", default="cpu", help="torch device for the policies (default: cpu)")
     parser.add_argument("--out", type=Path, required=True, help="directory for the report")
+    parser.add_argument("--overwrite", action="store_true", help="replace the report of an earlier run in --out")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=run_eval)
 
 
 def run_eval(args: argparse.Namespace) -> int:
+    from human2locoman.evaluation.report import JSON_FILE
+
+    with outdir.claim(args.out, results=(JSON_FILE,), overwrite=args.overwrite):
+        return _evaluate(args)
+
+
+def _evaluate(args: argparse.Namespace) -> int:
     from human2locoman.evaluation.evaluate import EvalConfig, evaluate, label_checkpoints
     from human2locoman.evaluation.report import write_report
     from human2locoman.evaluation.rollout import RolloutConfig

@@ -72,8 +72,6 @@ class EvalConfig:
             raise ConfigError(f"--seed must be >= 0, got {self.seed}")
         if self.videos < 0:
             raise ConfigError(f"--videos must be >= 0, got {self.videos}")
-        if self.out.exists() and not self.out.is_dir():
-            raise ConfigError(f"--out {self.out}: exists and is not a directory")
         if self.val_data is not None and not self.val_data.is_dir():
             raise DataError(self.val_data, "--val-data: no such directory")
 

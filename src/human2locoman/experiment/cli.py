@@ -7,6 +7,7 @@ import logging
 from pathlib import Path
 from typing import Any
 
+from human2locoman import outdir
 from human2locoman.experiment.plan import MODES, PLANS
 
 LOG = logging.getLogger(__name__)
@@ -27,6 +28,9 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--preset", default="quick", choices=sorted(PLANS), help="experiment size (default: quick)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default: runs/experiment-TASK-MODE)")
     parser.add_argument("--ablation", action="store_true", help="also HPT and MXT-Agg, scratch and pretrained")
+    parser.add_argument(
+        "--overwrite", action="store_true", help="redo the evaluation of an earlier run of another plan in --out"
+    )
     parser.add_argument("--seed", type=int, default=0, help="base seed of data, training and rollouts (default: 0)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     parser.set_defaults(func=run_command)
@@ -38,12 +42,12 @@ def run_command(args: argparse.Namespace) -> int:
     from human2locoman.experiment.run import Experiment, run_experiment
     from human2locoman.tasks.registry import load_config
 
-    load_config(args.task, None)  # an unknown task fails here, in one line
     out = args.out or Path("runs") / f"experiment-{args.task}-{args.mode}"
-    experiment = Experiment(
-        get_plan(args.preset, ablation=args.ablation), args.task, args.mode, out, args.seed, not args.no_progress
-    )
-    log_outputs(out, run_experiment(experiment))
+    with outdir.claim(out):  # resumable: finished stages are skipped, a finished evaluation kept (run.py)
+        load_config(args.task, None)  # an unknown task fails here, in one line
+        plan = get_plan(args.preset, ablation=args.ablation)
+        experiment = Experiment(plan, args.task, args.mode, out, args.seed, not args.no_progress, args.overwrite)
+        log_outputs(out, run_experiment(experiment))
     return 0
 
 

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 from human2locoman import atomic
 from human2locoman.errors import ConfigError, DataError
 from human2locoman.experiment.plan import ExperimentPlan, Method, check_mode
+from human2locoman.outdir import results_error
 
 if TYPE_CHECKING:
     from human2locoman.training.config import TrainConfig
@@ -43,13 +44,17 @@ DATA_KEYS = (
     "human_episodes", "robot_sets", "training", "train_steps", "fps", "full_resolution", "lr_scale", "train_overrides",
     "pretrain_steps", "robot_action_noise",
 )  # fmt: skip
+EVAL_KEYS = ("methods", "rollouts", "ood_rollouts", "max_steps", "replan_every")
+"""Plan keys besides ``DATA_KEYS`` that the evaluation depends on: a finished evaluation of other values is only
+replaced with ``overwrite``."""
 TASK_PRESETS = {"shoe_rack": {"bimanual": "shoe_rack_bimanual"}}
 """Task -> mode -> the name of its paper training preset, where it is not the task's own name."""
 
 
 @dataclass(frozen=True)
 class Experiment:
-    """One experiment: ``plan`` on ``task`` in ``mode`` into ``out``, seeded by ``seed``."""
+    """One experiment: ``plan`` on ``task`` in ``mode`` into ``out``, seeded by ``seed``; ``overwrite`` lets it
+    redo a finished evaluation of another plan there."""
 
     plan: ExperimentPlan
     task: str
@@ -57,13 +62,12 @@ class Experiment:
     out: Path
     seed: int = 0
     progress: bool = True
+    overwrite: bool = False
 
     def __post_init__(self) -> None:
         check_mode(self.mode)
         if self.seed < 0:
             raise ConfigError(f"--seed must be >= 0, got {self.seed}")
-        if self.out.exists() and not self.out.is_dir():
-            raise ConfigError(f"--out {self.out}: exists and is not a directory")
 
     @property
     def human_dir(self) -> Path:
@@ -167,7 +171,7 @@ def run_experiment(experiment: Experiment) -> Path:
         "evaluate",
         f"evaluating {len(run_dirs)} policies: {plan.rollouts} in- and {plan.ood_rollouts} out-of-distribution "
         "rollouts each",
-        _evaluated(out / EVAL_DIR, run_dirs),
+        evaluated(experiment),
         partial(_evaluate, experiment, run_dirs),
     )
     report: list[Path] = []
@@ -176,7 +180,8 @@ def run_experiment(experiment: Experiment) -> Path:
 
 
 def _check_plan(experiment: Experiment) -> None:
-    """A folder holds one experiment: its data settings, task, mode and seed must match the earlier run's."""
+    """A folder holds one experiment: its data settings, task, mode and seed must match the earlier run's, and
+    its finished evaluation is replaced by one of other ``EVAL_KEYS`` only with ``overwrite``."""
     path = experiment.out / PLAN_FILE
     if not path.exists():
         return
@@ -188,6 +193,12 @@ def _check_plan(experiment: Experiment) -> None:
         raise ConfigError(
             f"--out {experiment.out}: holds an experiment with other {', '.join(keys)}; use another --out"
         )
+    from human2locoman.evaluation.report import JSON_FILE
+
+    evaluation = experiment.out / EVAL_DIR / JSON_FILE
+    changed = [f"plan.{k}" for k in EVAL_KEYS if before.get("plan", {}).get(k) != now["plan"][k]]
+    if changed and evaluation.exists() and not experiment.overwrite:
+        raise results_error(experiment.out, f"{evaluation}, of other {', '.join(changed)}")
 
 
 def _collected(directory: Path, episodes: int) -> bool:
@@ -198,15 +209,24 @@ def _trained(run_dir: Path) -> bool:
     return (run_dir / RESULT_FILE).exists()
 
 
-def _evaluated(eval_dir: Path, run_dirs: dict[str, Path]) -> bool:
-    """Evaluated when ``eval.json`` covers exactly these runs and is newer than each of their results."""
-    path = eval_dir / "eval.json"
+def evaluated(experiment: Experiment) -> bool:
+    """Evaluated when ``eval.json`` covers exactly the plan's runs with its rollout settings and is newer than
+    each of their results."""
+    from human2locoman.evaluation.report import JSON_FILE
+
+    path = experiment.out / EVAL_DIR / JSON_FILE
     if not path.exists():
         return False
-    results = [run_dir / RESULT_FILE for run_dir in run_dirs.values()]
+    plan = experiment.plan
+    runs = [(m, n) for n in plan.robot_sets for m in plan.methods]
+    results = [experiment.run_dir(m, n) / RESULT_FILE for m, n in runs]
     if not all(r.exists() and r.stat().st_mtime_ns <= path.stat().st_mtime_ns for r in results):
         return False
-    return [c["label"] for c in json.loads(path.read_text())["checkpoints"]] == list(run_dirs)
+    done = json.loads(path.read_text())
+    wanted = {"rollouts": plan.rollouts, "ood_rollouts": plan.ood_rollouts, "max_steps": plan.max_steps,
+              "replan_every": plan.replan_every}  # fmt: skip
+    same = all(done["settings"].get(key) == value for key, value in wanted.items())
+    return same and [c["label"] for c in done["checkpoints"]] == [experiment.label(m, n) for m, n in runs]
 
 
 def _collect(experiment: Experiment, body: str, episodes: int, out: Path, seed: int) -> None:

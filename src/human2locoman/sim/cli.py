@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from human2locoman import geometry
+from human2locoman import geometry, outdir
 from human2locoman.errors import ConfigError
 
 LOG = logging.getLogger(__name__)
@@ -46,8 +46,8 @@ def register(subparsers: Any) -> None:
 def view_command(args: argparse.Namespace) -> int:
     if not (np.isfinite(args.seconds) and args.seconds > 0):
         raise ConfigError(f"--seconds must be positive, got {args.seconds}")
-    if args.out is not None and args.out.exists() and not args.out.is_dir():
-        raise ConfigError(f"--out {args.out}: exists and is not a directory")
+    files = args.out is not None or not os.environ.get("DISPLAY")
+    out = outdir.prepare(args.out or Path("h2l_sim_view")) if files else None
     from human2locoman.sim.env import EnvConfig, H2LEnv
 
     make = EnvConfig.full if args.preset == "full" else EnvConfig.quick
@@ -56,10 +56,9 @@ def view_command(args: argparse.Namespace) -> int:
     try:
         env.reset(seed=args.seed)
         motion = human_motion(env, args.seconds) if args.embodiment == "human" else robot_motion(env)
-        if args.out is None and os.environ.get("DISPLAY"):
+        if out is None:
             run_viewer(env, motion, args.seconds)
         else:
-            out = args.out or Path("h2l_sim_view")
             video, sheet = record(env, motion, args.seconds, out, f"view_{args.embodiment}_{args.mode}")
             LOG.info("wrote %s", video)
             LOG.info("wrote %s", sheet)

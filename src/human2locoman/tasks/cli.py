@@ -7,6 +7,8 @@ import logging
 from pathlib import Path
 from typing import Any
 
+from human2locoman import outdir
+
 LOG = logging.getLogger(__name__)
 MODES = ("unimanual-right", "unimanual-left", "bimanual")
 DEFAULTS: dict[str, Any] = {
@@ -56,6 +58,11 @@ def register(subparsers: Any) -> None:
 
 
 def collect_scripted_command(args: argparse.Namespace) -> int:
+    with outdir.claim(args.out):  # resumes into the episodes there, never replacing one
+        return _collect_scripted(args)
+
+
+def _collect_scripted(args: argparse.Namespace) -> int:
     from human2locoman.errors import ConfigError
     from human2locoman.tasks.collect import CollectConfig, collect, dataset_presets
     from human2locoman.tasks.registry import load_config

@@ -77,8 +77,6 @@ class CollectConfig:
             raise ConfigError(f"--seed must be >= 0, got {self.seed}")
         if not (np.isfinite(self.fps) and self.fps > 0):
             raise ConfigError(f"--fps must be positive, got {self.fps}")
-        if self.out.exists() and not self.out.is_dir():
-            raise ConfigError(f"--out {self.out}: exists and is not a directory")
         if not (np.isfinite(self.action_noise) and 0.0 <= self.action_noise <= MAX_ACTION_NOISE):
             raise ConfigError(f"--action-noise must be in [0, {MAX_ACTION_NOISE}] m, got {self.action_noise}")
 

@@ -8,6 +8,7 @@ from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
+from human2locoman import outdir
 from human2locoman.errors import ConfigError
 
 LOG = logging.getLogger(__name__)
@@ -67,6 +68,11 @@ def collect_human_command(args: argparse.Namespace) -> int:
 
 
 def _run_session(args: argparse.Namespace, body: str) -> int:
+    with outdir.claim(args.out):  # numbering resumes after the episodes there, never replacing one
+        return _record(args, body)
+
+
+def _record(args: argparse.Namespace, body: str) -> int:
     from human2locoman.embodiments import default_registry
     from human2locoman.teleop.loop import LoopConfig, TeleopLoop
     from human2locoman.teleop.mapping import HumanMapper, RobotMapper, active_hands, check_mode

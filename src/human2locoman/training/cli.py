@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from human2locoman import outdir
 from human2locoman.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -20,7 +21,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "train",
         help="train a policy from a preset (scratch, pretrain, finetune, co-train; torchrun for DDP)",
-        description="Train a policy. RUN_DIR receives checkpoints/last, checkpoints/best and tensorboard/.",
+        description="Train a policy. RUN_DIR receives checkpoints/last, checkpoints/best and tensorboard/; "
+        "a RUN_DIR that holds a run needs --resume (the same settings, or more steps) or --overwrite.",
     )
     parser.add_argument("--preset", metavar="NAME", help="a preset of configs/presets (see --list-presets)")
     parser.add_argument("--data", nargs="+", metavar="DIR", help="episode folders, of any embodiment")
@@ -32,6 +34,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (YAML value)"
     )
     parser.add_argument("--resume", action="store_true", help="continue from RUN_DIR/checkpoints/last")
+    parser.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="train again into a RUN_DIR that holds a run; with --resume, continue it with changed settings",
+    )
     parser.add_argument("--list-presets", action="store_true", help="list the presets and exit")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=handle)
@@ -61,11 +68,23 @@ def handle(args: argparse.Namespace) -> int:
         missing.insert(0, "--preset")
     if missing:
         raise ConfigError(f"h2l train needs {', '.join(missing)} (see h2l train --help)")
-    config = _config(args)
-    from human2locoman.training.trainer import Trainer
+    from human2locoman.training.distributed import env_context
+    from human2locoman.training.trainer import CHECKPOINT_DIR, LAST, Trainer
 
-    trainer = Trainer(config, args.data, args.out, resume=args.resume, progress=not args.no_progress)
-    result = trainer.fit()
+    finished = () if args.resume else (f"{CHECKPOINT_DIR}/{LAST}",)
+    also = "--resume to continue it"
+    lock = env_context().is_main  # one lock per run: torchrun's other ranks write nothing
+    with outdir.claim(Path(args.out), results=finished, overwrite=args.overwrite, also=also, lock=lock):
+        config = _config(args)
+        trainer = Trainer(
+            config,
+            args.data,
+            args.out,
+            resume=args.resume,
+            accept_changes=args.overwrite,
+            progress=not args.no_progress,
+        )
+        result = trainer.fit()
     if result.losses and trainer.context.is_main:
         best = "n/a" if result.best_val_loss is None else f"{result.best_val_loss:.4f}"
         log.info(
