@@ -77,8 +77,6 @@ class CollectConfig:
             raise ConfigError(f"--seed must be >= 0, got {self.seed}")
         if not (np.isfinite(self.fps) and self.fps > 0):
             raise ConfigError(f"--fps must be positive, got {self.fps}")
-        if self.out.exists() and not self.out.is_dir():
-            raise ConfigError(f"--out {self.out}: exists and is not a directory")
         if not (np.isfinite(self.action_noise) and 0.0 <= self.action_noise <= MAX_ACTION_NOISE):
             raise ConfigError(f"--action-noise must be in [0, {MAX_ACTION_NOISE}] m, got {self.action_noise}")
 
@@ -210,8 +208,7 @@ def tried_seeds(out: Path) -> dict[int, dict[str, Any]]:
 def collect(config: CollectConfig) -> list[dict[str, Any]]:
     """Generate ``config.episodes`` successful demonstrations in ``config.out`` (counting those already there);
     returns the log entries of this run."""
-    from human2locoman.data.episode import next_episode_index
-    from human2locoman.data.schema import episode_name
+    from human2locoman.data.episode import next_episode_path
 
     out = config.out
     out.mkdir(parents=True, exist_ok=True)
@@ -238,7 +235,7 @@ def collect(config: CollectConfig) -> list[dict[str, Any]]:
             if outcome.path is not None:
                 target_dir = out if outcome.result.success else out / FAILED_DIR
                 target_dir.mkdir(exist_ok=True)
-                target = target_dir / episode_name(next_episode_index(target_dir))
+                target = next_episode_path(target_dir)
                 shutil.move(str(outcome.path), target)
                 entry["file"] = str(target.relative_to(out))
             if not outcome.result.success:
