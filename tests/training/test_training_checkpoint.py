@@ -139,3 +139,10 @@ def test_rng_state_round_trips_through_json() -> None:
     assert torch.equal(torch.rand(3), expected[0])
     assert np.array_equal(np.random.rand(3), expected[1])
     assert random.random() == expected[2]
+
+
+@pytest.mark.parametrize(("replan", "expected"), [(None, 5), (2, 2), (9, 5)])
+def test_replan_every_defaults_to_the_chunk_and_never_exceeds_it(replan: int | None, expected: int) -> None:
+    meta = _meta()
+    meta.train_config["replan_every"] = replan
+    assert ckpt.replan_every_of(meta) == expected

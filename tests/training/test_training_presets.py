@@ -79,7 +79,16 @@ def test_unknown_key_is_named_with_the_valid_ones(override: str, expected: str) 
 
 
 @pytest.mark.parametrize(
-    "override", ["steps=-1", "precision=fp16", "device=tpu", "optimizer.lr=0", "trunk_dropout=1.5", "batch_size=x"]
+    "override",
+    [
+        "steps=-1",
+        "precision=fp16",
+        "device=tpu",
+        "optimizer.lr=0",
+        "trunk_dropout=1.5",
+        "batch_size=x",
+        "replan_every=0",
+    ],
 )
 def test_bad_values_raise_config_error(override: str) -> None:
     with pytest.raises(ConfigError):

@@ -27,7 +27,9 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--token", default=None, help="bridge: the token the robot requires (non-local robots)")
     parser.add_argument("--seconds", type=float, default=10.0, help="how long to run (default: 10)")
     parser.add_argument("--fps", type=float, default=60.0, help="control rate in Hz (default: 60, as the paper)")
-    parser.add_argument("--replan", type=int, default=None, help="re-plan every K steps (default: the chunk size)")
+    parser.add_argument(
+        "--replan", type=int, default=None, help="re-plan every K steps (default: the checkpoint's replan_every)"
+    )
     parser.add_argument(
         "--ensemble",
         type=float,
@@ -62,7 +64,7 @@ def register(subparsers: Any) -> None:
 def run_deploy(args: argparse.Namespace) -> int:
     from human2locoman.deploy.loading import load_inference, robot_embodiment
     from human2locoman.deploy.runner import ChunkPolicy, PolicyRunner, RunnerConfig
-    from human2locoman.training.checkpoint import read_meta
+    from human2locoman.training.checkpoint import read_meta, replan_every_of
 
     if not args.seconds > 0:
         raise ConfigError(f"--seconds must be positive, got {args.seconds}")
@@ -70,7 +72,7 @@ def run_deploy(args: argparse.Namespace) -> int:
     background = args.robot == "bridge" or args.realtime
     config = RunnerConfig(
         fps=args.fps,
-        replan_every=args.replan if args.replan is not None else int(read_meta(args.checkpoint).chunk_size),
+        replan_every=args.replan if args.replan is not None else replan_every_of(read_meta(args.checkpoint)),
         ensemble_decay=args.ensemble,
         background=background,
         warmup=background,

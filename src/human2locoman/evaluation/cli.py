@@ -32,7 +32,9 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--val-data", type=Path, default=None, help="episode directory for the validation loss")
     parser.add_argument("--max-steps", type=int, default=360, help="control steps per rollout at most (default: 360)")
     parser.add_argument("--fps", type=float, default=30.0, help="control rate in Hz, as the training data's (30)")
-    parser.add_argument("--replan", type=int, default=None, help="re-plan every K steps (default: the chunk size)")
+    parser.add_argument(
+        "--replan", type=int, default=None, help="re-plan every K steps (default: the checkpoint's replan_every)"
+    )
     parser.add_argument("--ensemble", type=float, default=None, metavar="M",
                         help="temporal ensembling, weights exp(-M i) (default: off)")  # fmt: skip
     parser.add_argument("--device", default="cpu", help="torch device for the policies (default: cpu)")

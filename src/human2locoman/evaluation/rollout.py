@@ -44,7 +44,7 @@ def rollout_seeds(base_seed: int, split: str, count: int) -> list[int]:
 @dataclass(frozen=True)
 class RolloutConfig:
     """How rollouts run: ``task`` in ``mode`` at ``fps`` for at most ``max_steps`` control steps; the runner
-    re-plans every ``replan_every`` steps (None: the checkpoint's chunk size, as the paper) with optional
+    re-plans every ``replan_every`` steps (None: the checkpoint's own, ``checkpoint.replan_every_of``) with optional
     temporal ensembling ``ensemble_decay``; ``task_config``: a task YAML instead of the bundled one."""
 
     task: str = "toy_collection"
@@ -170,8 +170,8 @@ class RolloutSession:
     def run(self, job: RolloutJob, record_frames: bool = False) -> RolloutOutcome:
         """The rollout of ``job``; ``record_frames`` renders the third-person view after every step."""
         task, env = self._scene(SPLITS[job.split])
-        policy, embodiment, chunk_size = self._policy(job.path)
-        return closed_loop(task, env, policy, embodiment, job.seed, self.config, chunk_size, record_frames)
+        policy, embodiment, replan_every = self._policy(job.path)
+        return closed_loop(task, env, policy, embodiment, job.seed, self.config, replan_every, record_frames)
 
     def close(self) -> None:
         for _, env in self._scenes.values():
@@ -202,18 +202,18 @@ def closed_loop(
     embodiment: Any,
     seed: int,
     config: RolloutConfig,
-    chunk_size: int,
+    replan_every: int,
     record_frames: bool = False,
 ) -> RolloutOutcome:
     """One seeded episode of ``task`` in ``env``, driven by ``policy`` (a ``ChunkPolicy``) through a synchronous
-    ``PolicyRunner`` that re-plans every ``config.replan_every`` steps (None: ``chunk_size``), scored by the
-    task's substep monitor after every step."""
+    ``PolicyRunner`` that re-plans every ``config.replan_every`` steps (None: ``replan_every``, the policy's
+    own), scored by the task's substep monitor after every step."""
     from human2locoman.deploy.runner import PolicyRunner, RunnerConfig
     from human2locoman.teleop.robots import EnvRobot
 
     plan = task.sample_episode(seed)
     robot = EnvRobot(env, plan.object_poses)  # the env is the caller's: not closed here
-    replan = config.replan_every or chunk_size
+    replan = config.replan_every or replan_every
     runner_config = RunnerConfig(
         fps=config.fps, replan_every=replan, ensemble_decay=config.ensemble_decay, background=False
     )
@@ -253,9 +253,11 @@ def check_checkpoint(path: Path, mode: str) -> Any:
 
 
 def load_inference(path: Path, mode: str, device: str = "cpu") -> tuple[Any, Any, int]:
-    """``(InferencePolicy, Embodiment, chunk size)`` of the checkpoint's robot embodiment for ``mode``."""
+    """``(InferencePolicy, Embodiment, steps per plan)`` of the checkpoint's robot embodiment for ``mode``; the
+    last is the checkpoint's own re-planning interval (``checkpoint.replan_every_of``)."""
     from human2locoman.deploy.loading import load_inference as load_deployable
+    from human2locoman.training.checkpoint import replan_every_of
 
     meta = check_checkpoint(path, mode)
     inference = load_deployable(path, robot_embodiment_name(mode), device)
-    return inference, inference.embodiment, int(meta.chunk_size)
+    return inference, inference.embodiment, replan_every_of(meta)

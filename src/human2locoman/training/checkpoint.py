@@ -262,6 +262,12 @@ def relative_actions_of(meta: CheckpointMeta) -> tuple[str, ...]:
     return check_relative(meta.train_config.get("data", {}).get("relative_actions", ()))
 
 
+def replan_every_of(meta: CheckpointMeta) -> int:
+    """Steps of each chunk the policy executes before re-planning: its ``replan_every``, else the whole chunk."""
+    replan = meta.train_config.get("replan_every")
+    return min(int(replan), int(meta.chunk_size)) if replan else int(meta.chunk_size)
+
+
 def embodiment_specs(embodiments: Sequence[Embodiment]) -> dict[str, dict[str, Any]]:
     return {e.name: e.to_dict() for e in embodiments}
 

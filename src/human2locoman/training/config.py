@@ -125,7 +125,9 @@ class TrainConfig:
     hardware has native bf16, else fp32. ``keep_checkpoints`` keeps a checkpoint of every ``checkpoint_every``
     step beside ``last`` (for learning curves and choosing by closed-loop success). Intervals are in steps;
     ``eval_batches`` fixes the validation subset (the first N validation batches, drawn across every held-out
-    episode and time step).
+    episode and time step). ``replan_every``: how many steps of each predicted chunk the trained policy executes
+    before it predicts the next (None: the whole chunk, as the paper); stored with the checkpoint, it is what
+    ``h2l eval``, ``h2l deploy`` and experiments use unless told otherwise (``checkpoint.replan_every_of``).
     """
 
     model: ModelConfig = field(default_factory=ModelConfig)
@@ -147,6 +149,7 @@ class TrainConfig:
     channels_last: bool = False
     device: Device = "auto"
     num_workers: int = 0
+    replan_every: int | None = None
     description: str = ""
 
     def __post_init__(self) -> None:
@@ -164,6 +167,8 @@ class TrainConfig:
         for name in ("batch_size", "steps", "eval_every", "eval_batches", "checkpoint_every", "log_every"):
             _check_positive(name, getattr(self, name))
         _check_positive("num_workers", self.num_workers, allow_zero=True)
+        if self.replan_every is not None:
+            _check_positive("replan_every", self.replan_every)
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise ConfigError(f"seed must be an integer, got {self.seed!r}")
         _check_choice("precision", self.precision, typing.get_args(Precision))

@@ -50,10 +50,11 @@ INJECTED_MODEL_KEYS = ("trunk_dropout", "dropout", "channels_last")
 ``trunk_dropout``, as HIT) and ``channels_last``."""
 RESUMABLE_KEYS = (
     "steps", "eval_every", "eval_batches", "checkpoint_every", "keep_checkpoints", "log_every", "num_workers",
-    "description", "init", "data.cache", "data.cache_dir",
+    "description", "init", "data.cache", "data.cache_dir", "replan_every",
 )  # fmt: skip
 """Config keys a resumed run may change: ``steps`` (train longer) and those that do not enter the training
-computation (validation, logging and checkpoint intervals, data loading; ``init`` is read by a fresh run only).
+computation (validation, logging and checkpoint intervals, data loading, how the policy is executed; ``init``
+is read by a fresh run only).
 Any other change breaks the exact resume and is refused unless the trainer is told to ``accept_changes``."""
 
 Batch = dict[str, dict[str, Tensor]]

@@ -15,3 +15,4 @@ data:
   image_sizes: {main: [60, 160], wrist: [60, 80]}
   random_shift: 4
   relative_actions: [eef, body]
+replan_every: 5  # re-plan every 5 of the chunk's 20 steps (docs/cpu-recipe.md: 50-62 % against 0 % for whole chunks)
