@@ -14,6 +14,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -21,9 +22,13 @@ import numpy as np
 import pytest
 
 from human2locoman import geometry
+from human2locoman.data.episode import write_episode
+from human2locoman.data.synthetic import make_episode
 from human2locoman.sim.env import EnvConfig, H2LEnv
 from human2locoman.sim.scene import object_body_name
+from human2locoman.tasks import collect as collect_module
 from human2locoman.tasks.base import Task, TaskResult
+from human2locoman.tasks.collect import CollectConfig, EpisodeOutcome
 from human2locoman.tasks.operators import make_operator
 from human2locoman.tasks.registry import make_task
 from human2locoman.teleop.mapping import HumanMapper, RobotMapper
@@ -162,3 +167,20 @@ def teleport_object(
 def teleport() -> Teleport:
     """:func:`teleport_object`: ``teleport(env, name, position, rpy=(0, 0, 0))``."""
     return teleport_object
+
+
+def staged_outcomes(config: CollectConfig, stage: Path, seeds: list[int]) -> Iterator[EpisodeOutcome]:
+    """Successful demonstrations without the simulation: a synthetic episode staged per seed, with the attributes
+    ``Demonstrator.run`` gives a scripted one."""
+    for seed in seeds:
+        episode = make_episode("human_unimanual_right", 4, seed=seed)
+        episode.metadata.update({"operator": "scripted", "success": 1, "task_score": 1})
+        staged = write_episode(stage / f"staged_{seed}.hdf5", episode)
+        result = TaskResult(("grasp",), np.ones((4, 1), dtype=bool), "")
+        yield EpisodeOutcome(seed=seed, result=result, steps=4, path=staged)
+
+
+@pytest.fixture
+def fake_demonstrations(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``collect`` runs :func:`staged_outcomes` instead of the simulation."""
+    monkeypatch.setattr(collect_module, "_outcomes", staged_outcomes)

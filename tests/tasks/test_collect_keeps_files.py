@@ -2,31 +2,17 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from human2locoman.data.episode import read_episode, write_episode
 from human2locoman.data.synthetic import make_episode
-from human2locoman.tasks import collect as collect_module
-from human2locoman.tasks.base import TaskResult
-from human2locoman.tasks.collect import CollectConfig, EpisodeOutcome, collect
+from human2locoman.tasks.collect import CollectConfig, collect
 
 
-def fake_outcomes(config: CollectConfig, stage: Path, seeds: list[int]) -> Iterator[EpisodeOutcome]:
-    """Successful demonstrations without the simulation: a synthetic episode staged per seed."""
-    for seed in seeds:
-        staged = write_episode(stage / f"staged_{seed}.hdf5", make_episode("human_unimanual_right", 4, seed=seed))
-        result = TaskResult(("grasp",), np.ones((4, 1), dtype=bool), "")
-        yield EpisodeOutcome(seed=seed, result=result, steps=4, path=staged)
-
-
-def test_an_unreadable_episode_is_moved_aside_and_the_new_one_numbered_in_its_place(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    monkeypatch.setattr(collect_module, "_outcomes", fake_outcomes)
+@pytest.mark.usefixtures("fake_demonstrations")
+def test_an_unreadable_episode_is_moved_aside_and_the_new_one_numbered_in_its_place(tmp_path: Path) -> None:
     out = tmp_path / "episodes"
     good = write_episode(out / "episode_0.hdf5", make_episode("human_unimanual_right", 4, seed=100))
     kept = good.read_bytes()

@@ -5,21 +5,25 @@ build the scripted operator, then per step ``XR frame -> unified frame -> mappin
 eq. 3 for the human) -> EnvRobot (safety, smoothing, controller) -> recorder``, as ``TeleopLoop.tick``
 does, while the task's substep monitor scores it.
 
-A dataset (:func:`collect`): seeds ``seed, seed + 1, ...`` run in worker processes; the parent alone
-writes into ``out`` (``episode_{n}.hdf5``, numbering continues after the last episode) and appends each
-tried seed to ``out/collect_log.jsonl``, so a rerun skips seeds already tried. Failed demonstrations are
+A dataset (:func:`collect`): seeds ``seed, seed + 1, ...`` run in worker processes, which stage their files
+in ``out/.stage`` and die with the parent; the parent alone writes into ``out`` (``episode_{n}.hdf5``,
+numbering continues after the last episode): it moves each episode into place, then appends the seed's line
+to ``out/collect_log.jsonl`` (fsynced), so a rerun skips seeds already tried. A crash at any point leaves
+the log and the episodes agreeing on the next run (:func:`tried_seeds`). Failed demonstrations are
 discarded unless ``keep_failures`` (then they go to ``out/failed/``). With ``action_noise`` the robot executes
 perturbed commands and the episode records the clean ones (:class:`CommandNoise`, DART).
 """
 
 from __future__ import annotations
 
+import ctypes
 import json
 import logging
 import multiprocessing as mp
 import os
 import shutil
-import tempfile
+import signal
+import sys
 from collections.abc import Generator
 from dataclasses import dataclass
 from importlib import resources
@@ -28,7 +32,10 @@ from typing import Any
 
 import numpy as np
 
-from human2locoman.errors import ConfigError
+from human2locoman import atomic
+from human2locoman.data import schema
+from human2locoman.data.episode import attr_text, list_episodes, open_hdf5
+from human2locoman.errors import ConfigError, DataError
 from human2locoman.tasks.base import TaskResult
 from human2locoman.teleop.robots import EnvRobot
 
@@ -36,6 +43,11 @@ LOG = logging.getLogger(__name__)
 LOG_FILE = "collect_log.jsonl"
 DATASETS_FILE = "datasets.yaml"
 FAILED_DIR = "failed"
+STAGE_DIR = ".stage"
+"""Where workers stage episodes before the parent moves them into place; ``.stage*`` folders are left by
+killed runs and removed by the next."""
+PR_SET_PDEATHSIG = 1
+"""Linux ``prctl`` option: the signal a process gets when its parent dies."""
 MAX_TRIES_FACTOR = 3
 """At most this many seeds per requested episode are tried before giving up."""
 MAX_ACTION_NOISE = 0.05
@@ -189,27 +201,84 @@ def dataset_presets() -> dict[str, dict[str, Any]]:
 
 
 def tried_seeds(out: Path) -> dict[int, dict[str, Any]]:
-    """Seeds already tried in ``out`` (from its collect log), each with its log entry."""
+    """Seeds already tried in ``out``, each with its log entry, after any crash: the collect log's entries, and
+    for each scripted episode in ``out`` or ``out/failed`` whose seed the log misses (a crash between moving it
+    into place and logging it) an entry read from its attributes, appended to the log. A torn last line (a
+    crash while it was written) is dropped from the log with a warning."""
     log = out / LOG_FILE
+    entries = _read_log(log)
+    missing = {seed: entry for seed, entry in _episodes_on_disk(out).items() if seed not in entries}
+    if missing:
+        LOG.warning("%s: %d episode(s) on disk missing from the log (seeds %s): added", log, len(missing),
+                    ", ".join(map(str, sorted(missing))))  # fmt: skip
+        with log.open("a") as file:
+            for entry in missing.values():
+                _append(file, entry)
+        entries.update(missing)
+    return entries
+
+
+def _read_log(log: Path) -> dict[int, dict[str, Any]]:
+    """The entries of ``log`` by seed. Its last line, when it does not parse, is a torn write: cut off the file,
+    with a warning; one that parses but lacks its newline gets it (so that appends start on a line of their own)."""
     if not log.exists():
         return {}
+    data = log.read_bytes()
+    lines = data.splitlines(keepends=True)
     entries: dict[int, dict[str, Any]] = {}
-    for number, line in enumerate(log.read_text().splitlines(), start=1):
+    for number, line in enumerate(lines, start=1):
         if not line.strip():
             continue
         try:
             entry = json.loads(line)
             entries[int(entry["seed"])] = entry
         except (ValueError, KeyError, TypeError):
-            raise ConfigError(f"{log}:{number}: not a collect log entry") from None
+            if number < len(lines):
+                raise ConfigError(f"{log}:{number}: not a collect log entry") from None
+            LOG.warning("%s:%d: ignoring a torn last line of %d bytes (a crash while it was written)", log, number,
+                        len(line))  # fmt: skip
+            os.truncate(log, len(data) - len(line))
+            atomic.fsync_path(log)
+            return entries
+    if lines and not lines[-1].endswith(b"\n"):
+        with log.open("a") as file:
+            file.write("\n")
     return entries
+
+
+def _episodes_on_disk(out: Path) -> dict[int, dict[str, Any]]:
+    """Log entries of the readable scripted episodes in ``out`` and ``out/failed``, from their attributes."""
+    found: dict[int, dict[str, Any]] = {}
+    for folder in (out, out / FAILED_DIR):
+        for path in list_episodes(folder) if folder.is_dir() else []:
+            try:
+                with open_hdf5(path) as f:
+                    attrs, steps = dict(f.attrs), int(f[schema.PROPRIO_KEYS["body"]].shape[0])
+            except (DataError, KeyError):
+                continue  # not an episode this collection can vouch for (an unreadable one is moved aside later)
+            if attr_text(attrs.get("operator", "")) != "scripted" or "seed" not in attrs:
+                continue
+            found[int(attrs["seed"])] = {
+                "seed": int(attrs["seed"]),
+                "success": bool(attrs.get("success", False)),
+                "task_score": float(attrs.get("task_score", 0.0)),
+                "explanation": "recovered from the episode file (its log line was lost)",
+                "steps": steps,
+                "file": str(path.relative_to(out)),
+            }
+    return found
+
+
+def _append(log: Any, entry: dict[str, Any]) -> None:
+    """Append one entry to the open log, on disk before this returns."""
+    log.write(json.dumps(entry) + "\n")
+    log.flush()
+    os.fsync(log.fileno())
 
 
 def collect(config: CollectConfig) -> list[dict[str, Any]]:
     """Generate ``config.episodes`` successful demonstrations in ``config.out`` (counting those already there);
     returns the log entries of this run."""
-    from human2locoman.data.episode import next_episode_path
-
     out = config.out
     out.mkdir(parents=True, exist_ok=True)
     done = tried_seeds(out)
@@ -222,8 +291,29 @@ def collect(config: CollectConfig) -> list[dict[str, Any]]:
     limit = config.seed + MAX_TRIES_FACTOR * config.episodes
     seeds = [s for s in range(config.seed, limit) if s not in done]
     progress = _progress(wanted, config.progress)
-    with tempfile.TemporaryDirectory(prefix=".stage-", dir=out) as stage, (out / LOG_FILE).open("a") as log:
-        outcomes = _outcomes(config, Path(stage), seeds)
+    stage = _fresh_stage(out)
+    try:
+        with (out / LOG_FILE).open("a") as log:
+            entries, wanted = _collect_into(config, stage, seeds, log, progress, wanted)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    progress.close()
+    if wanted > 0:
+        LOG.warning("only %d of %d demonstrations succeeded", config.episodes - wanted, config.episodes)
+    return entries
+
+
+def _collect_into(
+    config: CollectConfig, stage: Path, seeds: list[int], log: Any, progress: Any, wanted: int
+) -> tuple[list[dict[str, Any]], int]:
+    """Run ``seeds`` until ``wanted`` succeed; each outcome's episode is moved into place, then logged.
+    Returns this run's entries and how many successes are still wanted."""
+    from human2locoman.data.episode import next_episode_path
+
+    out = config.out
+    entries: list[dict[str, Any]] = []
+    outcomes = _outcomes(config, stage, seeds)
+    try:
         for outcome in outcomes:
             entry: dict[str, Any] = {
                 "seed": outcome.seed,
@@ -236,23 +326,34 @@ def collect(config: CollectConfig) -> list[dict[str, Any]]:
                 target_dir = out if outcome.result.success else out / FAILED_DIR
                 target_dir.mkdir(exist_ok=True)
                 target = next_episode_path(target_dir)
-                shutil.move(str(outcome.path), target)
+                atomic.replace(outcome.path, target)  # on disk before its log line: the episode is authoritative
                 entry["file"] = str(target.relative_to(out))
             if not outcome.result.success:
                 LOG.info("seed %d failed: %s", outcome.seed, outcome.result.explanation)
-            log.write(json.dumps(entry) + "\n")
-            log.flush()
+            _append(log, entry)
             entries.append(entry)
             if outcome.result.success:
                 progress.update(1)
                 wanted -= 1
                 if wanted == 0:
                     break
+    finally:
         outcomes.close()
-    progress.close()
-    if wanted > 0:
-        LOG.warning("only %d of %d demonstrations succeeded", config.episodes - wanted, config.episodes)
-    return entries
+    return entries, wanted
+
+
+def _fresh_stage(out: Path) -> Path:
+    """An empty ``out/STAGE_DIR``; staging folders a killed run left behind are removed first, with a warning.
+    Only one collect writes into ``out`` at a time (the CLI holds its lock)."""
+    stale = sorted(p for p in out.glob(".stage*") if p.is_dir())
+    if stale:
+        LOG.warning("%s: removing staging folder(s) left by an interrupted run: %s", out,
+                    ", ".join(p.name for p in stale))  # fmt: skip
+    for folder in stale:
+        shutil.rmtree(folder)
+    stage = out / STAGE_DIR
+    stage.mkdir()
+    return stage
 
 
 def _progress(total: int, enabled: bool) -> Any:
@@ -271,15 +372,27 @@ def _outcomes(config: CollectConfig, stage: Path, seeds: list[int]) -> Generator
             demonstrator.close()
         return
     context = mp.get_context("spawn")
-    with context.Pool(config.workers, initializer=_init_worker, initargs=(config, stage)) as pool:
+    with context.Pool(config.workers, initializer=_init_worker, initargs=(config, stage, os.getpid())) as pool:
         yield from pool.imap(_run_worker, seeds)
+
+
+def die_with_parent(parent: int) -> None:
+    """Have this process killed when its parent ``parent`` dies (on Linux, by ``PR_SET_PDEATHSIG``); exit at
+    once if it already has. A worker's initializer: a killed ``collect`` leaves no worker running."""
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+    if os.getppid() != parent:
+        os._exit(1)
 
 
 _WORKER: Demonstrator | None = None
 
 
-def _init_worker(config: CollectConfig, stage: Path) -> None:
+def _init_worker(config: CollectConfig, stage: Path, parent: int) -> None:
     global _WORKER
+    die_with_parent(parent)
     os.environ.setdefault("MUJOCO_GL", "egl")
     _WORKER = Demonstrator(config, stage / str(os.getpid()))
 
