@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import re
 import socket
 import subprocess
 import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -17,6 +19,7 @@ import zmq
 from human2locoman.deploy.bridge import BridgeConfig, BridgeError, BridgeRobot, FakeRobot, parse_address
 from human2locoman.deploy.messages import (
     MAX_COMMAND_BYTES,
+    MAX_SEQ,
     CommandMessage,
     ObservationMessage,
     StreamFilter,
@@ -101,6 +104,8 @@ def _command_frames(**changes: object) -> list[bytes]:
         (_command_frames(version=2), "'version'"),
         (_command_frames(seq=-1), "'seq'"),
         (_command_frames(seq=True), "'seq'"),
+        (_command_frames(seq=MAX_SEQ), "'seq'"),
+        (_command_frames(seq=10**30), "'seq'"),
         (_command_frames(time="now"), "'time'"),
         (_command_frames(command=[0.0] * 19), "'command'"),
         (_command_frames(command=[float("nan")] + [0.0] * 19), "NaN"),
@@ -124,10 +129,26 @@ def test_malformed_observations_name_the_field() -> None:
         ({**header, "images": ["main", "main"]}, good[1:], "distinct"),
         (header, good[1:2], "1 image frames for 2"),
         (header, [good[1], b"not a jpeg"], "not a JPEG"),
+        ({**header, "accepted_seq": MAX_SEQ}, good[1:], "accepted_seq"),
     ]
     for raw, images, field in cases:
         with pytest.raises(MessageError, match=field):
             decode_observation([json.dumps(raw).encode(), *images])
+
+
+def test_seq_is_an_int64() -> None:
+    assert decode_command(_command_frames(seq=MAX_SEQ - 1)).seq == MAX_SEQ - 1
+    assert MAX_SEQ == 2**63
+
+
+def test_an_observation_must_carry_the_views_of_the_embodiment() -> None:
+    good = encode_observation(observation_message())
+    assert set(decode_observation(good, views_needed=("wrist", "main")).images) == {"main", "wrist"}
+    main_only = json.loads(good[0]) | {"images": ["main"]}
+    frames = [json.dumps(main_only).encode(), good[1]]
+    assert set(decode_observation(frames).images) == {"main"}
+    with pytest.raises(MessageError, match=r"'images' is \['main'\], the embodiment's views are \['main', 'wrist'\]"):
+        decode_observation(frames, views_needed=UNI.images)
 
 
 def test_a_jpeg_declaring_a_huge_image_is_refused_before_decoding() -> None:
@@ -148,6 +169,19 @@ def test_stream_filter_counts_and_drops() -> None:
     assert stream.admit(_command_frames(seq=0, token="t", session="restarted"), decode_command) is not None
     stats = stream.stats
     assert (stats.accepted, stats.out_of_order, stats.unauthorized, stats.oversized, stats.malformed) == (2, 1, 1, 1, 1)
+
+
+def test_a_superseded_session_is_never_accepted_again() -> None:
+    stream = StreamFilter("test", max_bytes=MAX_COMMAND_BYTES)
+
+    def admitted(session: str, seq: int) -> bool:
+        return stream.admit(_command_frames(session=session, seq=seq), decode_command) is not None
+
+    assert admitted("a", 5) and admitted("b", 0)
+    assert not admitted("a", 6), "a replayed old session, even with a higher seq"
+    assert admitted("b", 1) and admitted("c", 0)
+    assert not admitted("b", 2) and not admitted("a", 7)
+    assert (stream.stats.accepted, stream.stats.out_of_order) == (4, 3)
 
 
 @pytest.fixture
@@ -217,19 +251,20 @@ def test_bad_commands_are_dropped_and_counted_and_never_move_the_robot(fake_robo
     push.close()
 
 
-def test_malformed_observations_are_dropped_by_the_client() -> None:
+@contextmanager
+def rogue_robot(messages: Callable[[int], list[list[bytes]]]) -> Iterator[str]:
+    """A robot that publishes the messages ``messages(seq)`` every 5 ms, seq = 1, 2, ...; yields its address."""
     port = {"value": 0}
     bound, stop = threading.Event(), threading.Event()
 
-    def publish() -> None:  # a rogue robot: bad, replayed and good observations in turn
+    def publish() -> None:
         publisher = zmq.Context.instance().socket(zmq.PUB)
         publisher.setsockopt(zmq.LINGER, 0)
         port["value"] = publisher.bind_to_random_port("tcp://127.0.0.1")
         bound.set()
         seq = 1
         while not stop.wait(0.005):
-            good = encode_observation(observation_message(seq=seq, session="robot"))
-            for frames in ([b"{not json"], good[:1], good, encode_observation(observation_message(0, "robot"))):
+            for frames in messages(seq):
                 publisher.send_multipart(frames)
             seq += 1
         publisher.close()
@@ -237,17 +272,50 @@ def test_malformed_observations_are_dropped_by_the_client() -> None:
     thread = threading.Thread(target=publish, daemon=True)
     thread.start()
     assert bound.wait(10.0)
-    bridge = BridgeRobot(BridgeConfig(address=f"tcp://127.0.0.1:{port['value']}", connect_timeout_s=10.0), UNI)
-    first = bridge.reset(0)
-    assert first["images"]["main"].shape == (16, 24, 3)
-    stats = bridge.filter.stats
-    assert wait_until(lambda: bridge.step(STANDING_RESET) is not None and stats.malformed >= 4 and stats.accepted >= 3)
-    assert stats.out_of_order >= 1
-    latest = bridge.latest
-    assert latest is not None and latest.seq >= 3 and latest.session == "robot"
-    stop.set()
-    thread.join(10.0)
-    bridge.close()
+    try:
+        yield f"tcp://127.0.0.1:{port['value']}"
+    finally:
+        stop.set()
+        thread.join(10.0)
+
+
+def test_malformed_observations_are_dropped_by_the_client() -> None:
+    def bad_replayed_and_good(seq: int) -> list[list[bytes]]:
+        good = encode_observation(observation_message(seq=seq, session="robot"))
+        return [[b"{not json"], good[:1], good, encode_observation(observation_message(0, "robot"))]
+
+    with rogue_robot(bad_replayed_and_good) as address:
+        bridge = BridgeRobot(BridgeConfig(address=address, connect_timeout_s=10.0), UNI)
+        first = bridge.reset(0)
+        assert first["images"]["main"].shape == (16, 24, 3)
+        stats = bridge.filter.stats
+
+        def settled() -> bool:
+            bridge.step(STANDING_RESET)
+            return stats.malformed >= 4 and stats.accepted >= 3
+
+        assert wait_until(settled)
+        assert stats.out_of_order >= 1
+        latest = bridge.latest
+        assert latest is not None and latest.seq >= 3 and latest.session == "robot"
+        bridge.close()
+
+
+def test_an_observation_without_the_embodiments_views_is_dropped_not_fatal() -> None:
+    def wrist_missing_every_other(seq: int) -> list[list[bytes]]:
+        message = observation_message(seq=seq, session="robot")
+        if seq % 2:
+            message = ObservationMessage(**{**vars(message), "images": {"main": message.images["main"]}})
+        return [encode_observation(message)]
+
+    with rogue_robot(wrist_missing_every_other) as address:
+        bridge = BridgeRobot(BridgeConfig(address=address, connect_timeout_s=10.0), UNI)
+        assert set(bridge.reset(0)["images"]) == {"main", "wrist"}
+        stats = bridge.filter.stats
+        views = {"main", "wrist"}
+        assert wait_until(lambda: set(bridge.step(STANDING_RESET)["images"]) == views and stats.malformed >= 3)
+        assert stats.accepted >= 1
+        bridge.close()
 
 
 def test_reset_without_a_robot_is_a_clean_error() -> None:
@@ -260,8 +328,10 @@ def test_reset_without_a_robot_is_a_clean_error() -> None:
 def test_addresses_and_tokens_follow_the_bind_rules() -> None:
     assert parse_address("tcp://127.0.0.1:5555") == ("127.0.0.1", 5555)
     assert BridgeConfig().commands_to == "tcp://127.0.0.1:5556"
-    for bad in ("udp://127.0.0.1:1", "tcp://127.0.0.1", "127.0.0.1:5555"):
-        with pytest.raises(ConfigError, match="tcp://HOST:PORT"):
+    assert parse_address("tcp://[::1]:5555") == ("::1", 5555)
+    assert BridgeConfig(address="tcp://[::1]:5555").commands_to == "tcp://[::1]:5556"
+    for bad in ("udp://127.0.0.1:1", "tcp://127.0.0.1", "127.0.0.1:5555", "tcp://[::1:5555", "tcp://h:99999"):
+        with pytest.raises(ConfigError, match=rf"tcp://HOST:PORT.*got '{re.escape(bad)}'$"):
             parse_address(bad)
     with pytest.raises(ConfigError, match="token"):
         BridgeConfig(address="tcp://10.0.0.2:5555")
@@ -309,6 +379,28 @@ def test_the_runner_drives_the_fake_robot_over_the_bridge(fake_robot: FakeRobot)
     np.testing.assert_allclose(fake_robot.state[0:3], STANDING_RESET[0:3])  # body xyz held
     runner.close()
     bridge.close()
+
+
+def ipv6_loopback() -> bool:
+    try:
+        with socket.socket(socket.AF_INET6) as probe:
+            probe.bind(("::1", 0))
+    except OSError:
+        return False
+    return True
+
+
+@pytest.mark.skipif(not ipv6_loopback(), reason="this machine has no IPv6 loopback (::1) to bind")
+def test_bridge_round_trip_over_ipv6_loopback() -> None:
+    with FakeRobot(UNI, ListenerConfig(port=0, host="::1"), rate_hz=200.0, image_size=(24, 64)) as robot:
+        assert robot.address.startswith("tcp://[::1]:")
+        bridge = bridge_to(robot, smoothing=None, fps=200.0)
+        bridge.reset(0)
+        target = STANDING_RESET.copy()
+        target[18] = 0.5
+        assert wait_until(lambda: bridge.step(target) is not None and np.allclose(robot.state, target, atol=1e-9))
+        assert robot.stats.accepted > 0 and bridge.filter.stats.dropped == 0
+        bridge.close()
 
 
 def free_port_pair() -> int:

@@ -13,6 +13,7 @@ command at bounded speed (``control.smoothing``) and publishes flat images and i
 
 from __future__ import annotations
 
+import functools
 import logging
 import threading
 import time
@@ -55,15 +56,21 @@ class BridgeError(UserError):
 
 
 def parse_address(address: str) -> tuple[str, int]:
-    """``tcp://HOST:PORT`` -> ``(host, port)``."""
-    parts = urlsplit(address)
+    """``tcp://HOST:PORT`` (an IPv6 host in brackets: ``tcp://[::1]:5555``) -> ``(host, port)``."""
     try:
-        port = parts.port
-    except ValueError:
-        port = None
-    if parts.scheme != "tcp" or not parts.hostname or port is None or parts.path not in ("", "/"):
-        raise ConfigError(f"bridge address must look like tcp://HOST:PORT, got {address!r}")
-    return parts.hostname, port
+        parts = urlsplit(address)
+        host, port, valid = parts.hostname, parts.port, parts.scheme == "tcp" and parts.path in ("", "/")
+    except ValueError:  # a port out of range, an unclosed bracket
+        host, port, valid = None, None, False
+    if not (valid and host and port is not None):
+        raise ConfigError(f"bridge address must look like tcp://HOST:PORT or tcp://[IPv6]:PORT, got {address!r}")
+    return host, port
+
+
+def endpoint(host: str, port: int | None = None) -> str:
+    """``tcp://HOST[:PORT]`` as ZeroMQ takes it, an IPv6 host in brackets."""
+    where = f"tcp://[{host}]" if ":" in host else f"tcp://{host}"
+    return where if port is None else f"{where}:{port}"
 
 
 def next_port_address(address: str) -> str:
@@ -71,7 +78,15 @@ def next_port_address(address: str) -> str:
     host, port = parse_address(address)
     if port >= 65535:
         raise ConfigError(f"bridge address {address}: no next port for the commands; pass a command address")
-    return f"tcp://{host}:{port + 1}"
+    return endpoint(host, port + 1)
+
+
+def _socket(kind: int, host: str) -> zmq.Socket[bytes]:
+    """A ZeroMQ socket of ``kind`` that never lingers, with IPv6 on when ``host`` is an IPv6 address."""
+    sock: zmq.Socket[bytes] = zmq.Context.instance().socket(kind)
+    sock.setsockopt(zmq.LINGER, 0)
+    sock.setsockopt(zmq.IPV6, int(":" in host))
+    return sock
 
 
 def _session() -> str:
@@ -139,10 +154,9 @@ class BridgeRobot:
         self.blind_ticks = 0
         self._session = _session()
         self._seq = 0
-        self._observations: zmq.Socket[bytes] = zmq.Context.instance().socket(zmq.SUB)
-        self._commands: zmq.Socket[bytes] = zmq.Context.instance().socket(zmq.PUSH)
-        self._observations.setsockopt(zmq.LINGER, 0)
-        self._commands.setsockopt(zmq.LINGER, 0)
+        self._decode = functools.partial(decode_observation, views_needed=embodiment.images)
+        self._observations = _socket(zmq.SUB, parse_address(config.address)[0])
+        self._commands = _socket(zmq.PUSH, parse_address(config.commands_to)[0])
         self._observations.setsockopt(zmq.SUBSCRIBE, b"")
         self._observations.setsockopt(zmq.RCVHWM, 4)
         self._observations.setsockopt(zmq.MAXMSGSIZE, 4 * config.max_observation_bytes)
@@ -223,7 +237,7 @@ class BridgeRobot:
                 frames = self._observations.recv_multipart(zmq.NOBLOCK)
             except zmq.Again:
                 return fresh
-            message = self.filter.admit(frames, decode_observation)
+            message = self.filter.admit(frames, self._decode)
             if message is not None:
                 self._latest, self._received_at, fresh = message, time.monotonic(), True
 
@@ -261,18 +275,16 @@ class FakeRobot:
             view: np.full((height, width if view == "main" else width // 2, 3), 127, dtype=np.uint8)
             for view in embodiment.images
         }
-        self._publisher: zmq.Socket[bytes] = zmq.Context.instance().socket(zmq.PUB)
-        self._puller: zmq.Socket[bytes] = zmq.Context.instance().socket(zmq.PULL)
-        self._publisher.setsockopt(zmq.LINGER, 0)
-        self._puller.setsockopt(zmq.LINGER, 0)
-        self._puller.setsockopt(zmq.MAXMSGSIZE, 4 * MAX_COMMAND_BYTES)
         host, port = self.listener.host, self.listener.port
+        self._publisher = _socket(zmq.PUB, host)
+        self._puller = _socket(zmq.PULL, host)
+        self._puller.setsockopt(zmq.MAXMSGSIZE, 4 * MAX_COMMAND_BYTES)
         try:
             if port == 0:
-                self.address = f"tcp://{host}:{self._publisher.bind_to_random_port(f'tcp://{host}')}"
-                self.command_address = f"tcp://{host}:{self._puller.bind_to_random_port(f'tcp://{host}')}"
+                self.address = endpoint(host, self._publisher.bind_to_random_port(endpoint(host)))
+                self.command_address = endpoint(host, self._puller.bind_to_random_port(endpoint(host)))
             else:
-                self.address = f"tcp://{host}:{port}"
+                self.address = endpoint(host, port)
                 self.command_address = next_port_address(self.address)
                 self._publisher.bind(self.address)
                 self._puller.bind(self.command_address)

@@ -43,6 +43,10 @@ MAX_COMMAND_BYTES = 4096
 MAX_IMAGE_SIDE = 4096
 """Largest accepted image height or width, read from the JPEG header before decoding."""
 MAX_SESSION_CHARS = 64
+MAX_SEQ = 1 << 63
+"""``seq`` and ``accepted_seq`` are below this (int64, as a C++ or Rust robot stack holds them)."""
+MAX_SUPERSEDED_SESSIONS = 10_000
+"""How many superseded sessions a stream remembers (never accepted again); about 1 MB at most."""
 
 
 @dataclass(frozen=True)
@@ -103,20 +107,23 @@ def encode_command(message: CommandMessage) -> list[bytes]:
     return [json.dumps(body).encode()]
 
 
-def decode_observation(frames: Sequence[bytes]) -> ObservationMessage:
-    """Validate and decode an observation; ``MessageError`` names the first bad field."""
+def decode_observation(frames: Sequence[bytes], views_needed: Sequence[str] | None = None) -> ObservationMessage:
+    """Validate and decode an observation; ``MessageError`` names the first bad field. ``views_needed``: the
+    views the embodiment has, which ``images`` must list (in any order); None takes any."""
     header = _header(frames, "observation")
     proprio = _vectors(header, "proprio", PROPRIO_DIMS, required=True)
     other = _vectors(header, "other", OTHER_DIMS, required=False)
     views = header.get("images")
     if not isinstance(views, list) or any(v not in VIEWS for v in views) or len(set(views)) != len(views):
         raise MessageError(f"observation: 'images' must list distinct views of {VIEWS}")
+    if views_needed is not None and set(views) != set(views_needed):
+        raise MessageError(f"observation: 'images' is {views}, the embodiment's views are {list(views_needed)}")
     if len(frames) != 1 + len(views):
         raise MessageError(f"observation: {len(frames) - 1} image frames for {len(views)} listed views")
     images = {view: decode_image(frame, view) for view, frame in zip(views, frames[1:], strict=True)}
     accepted = header.get("accepted_seq", -1)
-    if not _is_int(accepted) or accepted < -1:
-        raise MessageError("observation: 'accepted_seq' must be an integer >= -1")
+    if not _is_int(accepted) or not -1 <= accepted < MAX_SEQ:
+        raise MessageError("observation: 'accepted_seq' must be an integer in -1 .. 2^63 - 1")
     return ObservationMessage(
         session=header["session"],
         seq=header["seq"],
@@ -195,8 +202,9 @@ MessageT = TypeVar("MessageT", bound=_Sequenced)
 
 class StreamFilter:
     """Admits the messages of one stream: size, decoding, token and order (``seq`` increasing within a
-    ``session``; a new session restarts the order). Everything else is counted in ``stats``, logged on one
-    line and dropped; :meth:`admit` never raises. Use from one thread."""
+    ``session``; a new session restarts the order and supersedes the current one, whose messages are never
+    accepted again, so old sessions cannot be replayed). Everything else is counted in ``stats``, logged and
+    dropped; :meth:`admit` never raises. Use from one thread."""
 
     def __init__(self, name: str, max_bytes: int, token_ok: Callable[[str | None], bool] | None = None) -> None:
         self.name = name
@@ -205,6 +213,7 @@ class StreamFilter:
         self.stats = MessageStats()
         self._session: str | None = None
         self._seq = -1
+        self._superseded: dict[str, None] = {}  # insertion-ordered: the oldest is forgotten first
 
     def admit(self, frames: Sequence[bytes], decode: Callable[[Sequence[bytes]], MessageT]) -> MessageT | None:
         size = sum(len(f) for f in frames)
@@ -217,8 +226,15 @@ class StreamFilter:
         if message.session == self._session and message.seq <= self._seq:
             self._drop("out_of_order", f"seq {message.seq} <= last {self._seq}")
             return None
+        if message.session in self._superseded:
+            self._drop("out_of_order", f"session {message.session} was superseded")
+            return None
         if message.session != self._session:
             LOG.info("%s: new session %s", self.name, message.session)
+            if self._session is not None:
+                self._superseded[self._session] = None
+                if len(self._superseded) > MAX_SUPERSEDED_SESSIONS:
+                    del self._superseded[next(iter(self._superseded))]
         self._session, self._seq = message.session, message.seq
         self.stats.accepted += 1
         return message
@@ -243,8 +259,8 @@ def _header(frames: Sequence[bytes], kind: str) -> dict[str, Any]:
     session = header.get("session")
     if not isinstance(session, str) or not 0 < len(session) <= MAX_SESSION_CHARS:
         raise MessageError(f"{kind}: 'session' must be a string of 1..{MAX_SESSION_CHARS} characters")
-    if not _is_int(header.get("seq")) or header["seq"] < 0:
-        raise MessageError(f"{kind}: 'seq' must be an integer >= 0")
+    if not _is_int(header.get("seq")) or not 0 <= header["seq"] < MAX_SEQ:
+        raise MessageError(f"{kind}: 'seq' must be an integer in 0 .. 2^63 - 1")
     stamp = header.get("time")
     if not isinstance(stamp, int | float) or isinstance(stamp, bool) or not math.isfinite(stamp):
         raise MessageError(f"{kind}: 'time' must be a finite number")
