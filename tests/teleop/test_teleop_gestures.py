@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from human2locoman.teleop.gestures import Gesture, GestureConfig, GestureDetector
 from human2locoman.teleop.sources.scripted import ScriptedOperator, ScriptedSource
 
@@ -41,3 +43,15 @@ def test_the_right_hand_makes_no_gesture_by_default() -> None:
     detector = GestureDetector(GestureConfig(hand="right"))
     operator = ScriptedOperator(gestures=[(0.0, "index")])
     assert all(detector.update(operator.frame(k / 60.0)) is None for k in range(10))
+
+
+def test_a_sender_clock_that_jumps_back_does_not_silence_gestures() -> None:
+    operator = ScriptedOperator(gestures=[(0.5, "index"), (4.0, "middle")])
+    detector = GestureDetector()
+    events = []
+    for k in range(300):
+        t = k / 60.0
+        reloaded = t > 2.0  # the page was reloaded at 2 s: its clock restarted near 0 from 1000 s
+        frame = dataclasses.replace(operator.frame(t), time=t - 2.0 if reloaded else 1000.0 + t)
+        events.append(detector.update(frame))
+    assert [e for e in events if e is not None] == [Gesture.START, Gesture.RESET_AND_SAVE]

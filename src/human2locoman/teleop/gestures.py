@@ -71,7 +71,7 @@ class GestureDetector:
             return None
         finger = min(touching, key=distances.__getitem__)
         self._armed[finger] = False
-        if frame.time - self._last_fired < cfg.cooldown_s:
+        if 0.0 <= frame.time - self._last_fired < cfg.cooldown_s:  # earlier: the sender's clock jumped back
             LOG.debug(
                 "gesture %s ignored: within %.1f s of the previous one", GESTURE_FINGERS[finger].value, cfg.cooldown_s
             )

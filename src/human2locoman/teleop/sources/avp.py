@@ -186,7 +186,7 @@ class HandUpdateDecoder:
 
     def __call__(self, raw: bytes, arrival: float) -> XRFrame | None:
         """The frame of ``raw`` stamped ``arrival`` (s), or None when it was dropped."""
-        return self.gate.admit(raw, partial(self._parse, arrival=arrival))
+        return self.gate.admit(raw, partial(self._parse, arrival=arrival), arrival)
 
     def _parse(self, raw: bytes | str, arrival: float) -> XRFrame:
         try:

@@ -131,7 +131,7 @@ class VuerSource:
             raw: bytes | str = json.dumps(event, allow_nan=True)
         else:
             raw = event
-        frame = self.gate.admit(raw, lambda data: self._parser.parse(json.loads(data), arrival))
+        frame = self.gate.admit(raw, lambda data: self._parser.parse(json.loads(data), arrival), arrival)
         if frame is not None:
             self._latest.put(frame)
         return frame
@@ -148,7 +148,8 @@ class VuerListener:
     a :class:`VuerSource`.
 
     Without a token a message is one frame, the JSON event; with a token it is two frames, token then
-    event, and a message with a wrong or missing token is counted as unauthorized and dropped.
+    event, and a message with a wrong or missing token is counted as unauthorized and dropped. A new
+    connection restarts the message order.
     """
 
     def __init__(self, config: ListenerConfig) -> None:
@@ -158,6 +159,7 @@ class VuerListener:
         self._socket.setsockopt(zmq.LINGER, 0)
         self._socket.setsockopt(zmq.MAXMSGSIZE, 4 * config.max_message_bytes)
         self.port = _bind(self._socket, config, "vuer listener")
+        self._connections: zmq.Socket[bytes] = self._socket.get_monitor_socket(zmq.EVENT_ACCEPTED)
         self._closed = threading.Event()
         self._thread = threading.Thread(target=self._run, name="vuer-listener", daemon=True)
         self._thread.start()
@@ -172,11 +174,21 @@ class VuerListener:
     def close(self) -> None:
         self._closed.set()
         self._thread.join(timeout=2.0)
+        self._socket.disable_monitor()
+        self._connections.close()
         self._socket.close()
 
     def _run(self) -> None:
+        poller = zmq.Poller()
+        poller.register(self._socket, zmq.POLLIN)
+        poller.register(self._connections, zmq.POLLIN)
         while not self._closed.is_set():
-            if not self._socket.poll(100):
+            ready = dict(poller.poll(100))
+            if self._connections in ready:  # before the messages: they may be the new connection's
+                self._connections.recv_multipart()
+                self.source.gate.restart("a new connection")
+                continue
+            if self._socket not in ready:
                 continue
             parts = self._socket.recv_multipart()
             if self.config.token:
