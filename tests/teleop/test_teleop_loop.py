@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from human2locoman.data.episode import read_episode
 from human2locoman.data.validate import check_episode
@@ -34,6 +36,24 @@ def make_loop(source, mode="unimanual-right", out: Path | None = None, episodes=
         LoopConfig(fps=FPS, episodes=episodes, **config),
         recorder,
     )
+
+
+def test_ctrl_c_mid_episode_says_the_episode_is_discarded(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    schedule = episode_gestures(2, 3.2)
+    loop = make_loop(ScriptedSource(SwayOperator(gestures=schedule), fps=FPS), out=tmp_path, episodes=2)
+
+    def ctrl_c_in_the_second_episode() -> bool:
+        if len(loop.saved) == 1 and loop.phase is Phase.RECORDING and loop._episode_steps == 45:
+            raise KeyboardInterrupt
+        return False
+
+    with caplog.at_level(logging.WARNING, logger="human2locoman.teleop.loop"), pytest.raises(KeyboardInterrupt):
+        loop.run(realtime=False, max_ticks=2000, stop=ctrl_c_in_the_second_episode)
+    assert [r.getMessage() for r in caplog.records] == [
+        "teleop: interrupted: episode 2 of this session discarded (45 frames, not saved)"
+    ]
+    assert sorted(p.name for p in tmp_path.glob("episode_*")) == ["episode_0.hdf5"]
+    assert loop.phase is Phase.WAITING
 
 
 class Stalling:

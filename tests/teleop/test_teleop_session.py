@@ -4,6 +4,7 @@ the episode in progress; the CLI records and replays."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -86,6 +87,29 @@ def test_a_recorder_killed_mid_episode_leaves_finished_episodes_valid(tmp_path: 
     assert next_episode_path(out) == out / f"episode_{len(finished)}.hdf5"
     assert main(teleop_args(out, "--episodes", "1", "--episode-s", "0.5")) == 0
     assert check_episode(out / f"episode_{len(finished)}.hdf5") == []
+
+
+def test_ctrl_c_says_the_episode_in_progress_is_discarded(tmp_path: Path) -> None:
+    out = tmp_path / "episodes"
+    command = [sys.executable, "-m", "human2locoman.cli", *teleop_args(out, "--episodes", "1", "--realtime")]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    assert process.stderr is not None
+    lines: list[str] = []
+    for line in process.stderr:  # until it starts recording (gesture at 0.5 s), then a little longer
+        lines.append(line)
+        if "teleop: recording" in line:
+            time.sleep(0.5)
+            process.send_signal(signal.SIGINT)
+            break
+    lines += process.stderr.readlines()
+    process.stderr.close()
+    assert process.wait(timeout=30) == 130
+    [discarded] = [line for line in lines if "discarded" in line]
+    said = re.fullmatch(r"teleop: interrupted: episode 1 of this session discarded \((\d+) frames, not saved\)\n",
+                        discarded)  # fmt: skip
+    assert said is not None and int(said[1]) >= 10
+    assert lines[-1] == "h2l: interrupted\n" and "Traceback" not in "".join(lines)
+    assert not list(out.glob("episode_*"))  # (out itself is removed again: the run wrote nothing)
 
 
 def test_an_unreadable_episode_file_is_moved_aside_not_replaced(tmp_path: Path) -> None:

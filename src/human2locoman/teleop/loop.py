@@ -153,22 +153,34 @@ class TeleopLoop:
 
         ``realtime=False`` uses simulated time (tick / fps) and never sleeps: scripted and replayed runs.
         In real time a tick more than a period late restarts the schedule instead of causing a burst.
+        Ctrl-C (``KeyboardInterrupt``) discards the episode in progress, saying so, and propagates.
         """
         period = 1.0 / self.config.fps
         start = deadline = time.monotonic()
         ticks = 0
-        while not self.done and (max_ticks is None or ticks < max_ticks) and not (stop is not None and stop()):
-            if realtime:
-                delay = deadline - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
-                now = time.monotonic()
-                deadline = deadline + period if now - deadline <= period else now + period
-                self.tick(now - start)
-            else:
-                self.tick(ticks * period)
-            ticks += 1
+        try:
+            while not self.done and (max_ticks is None or ticks < max_ticks) and not (stop is not None and stop()):
+                if realtime:
+                    delay = deadline - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                    now = time.monotonic()
+                    deadline = deadline + period if now - deadline <= period else now + period
+                    self.tick(now - start)
+                else:
+                    self.tick(ticks * period)
+                ticks += 1
+        except KeyboardInterrupt:
+            self._interrupted()
+            raise
         return ticks
+
+    def _interrupted(self) -> None:
+        """The episode in progress is not saved: say so on one line; the next start begins a new one."""
+        if self.phase is not Phase.WAITING and self.recorder is not None:
+            LOG.warning("teleop: interrupted: episode %d of this session discarded (%d frames, not saved)",
+                        len(self.saved) + 1, self._episode_steps)  # fmt: skip
+        self.phase, self._unified = Phase.WAITING, None
 
     def _handle(self, gesture: Gesture) -> Path | None:
         frame = self._latest
