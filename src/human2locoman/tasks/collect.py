@@ -34,7 +34,7 @@ import numpy as np
 
 from human2locoman import atomic
 from human2locoman.data import schema
-from human2locoman.data.episode import attr_text, list_episodes, open_hdf5
+from human2locoman.data.episode import attr_text, list_episodes, next_episode_path, open_hdf5
 from human2locoman.errors import ConfigError, DataError
 from human2locoman.tasks.base import TaskResult
 from human2locoman.teleop.robots import EnvRobot
@@ -308,8 +308,6 @@ def _collect_into(
 ) -> tuple[list[dict[str, Any]], int]:
     """Run ``seeds`` until ``wanted`` succeed; each outcome's episode is moved into place, then logged.
     Returns this run's entries and how many successes are still wanted."""
-    from human2locoman.data.episode import next_episode_path
-
     out = config.out
     entries: list[dict[str, Any]] = []
     outcomes = _outcomes(config, stage, seeds)
@@ -381,8 +379,8 @@ def die_with_parent(parent: int) -> None:
     once if it already has. A worker's initializer: a killed ``collect`` leaves no worker running."""
     if sys.platform.startswith("linux"):
         libc = ctypes.CDLL(None, use_errno=True)
-        if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
-            raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+        if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:  # (an initializer must not raise)
+            LOG.warning("worker %d: prctl(PR_SET_PDEATHSIG) failed (%s)", os.getpid(), os.strerror(ctypes.get_errno()))
     if os.getppid() != parent:
         os._exit(1)
 
