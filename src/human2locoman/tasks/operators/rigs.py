@@ -35,7 +35,8 @@ TURN_S = 1.0
 
 class Rig(Protocol):
     """Per embodiment: how far it hovers before a grasp and how high its carrying path arches (m, both drawn
-    per episode), how far it lifts, clears the basket rim and misses its first reach by."""
+    per episode), how far it lifts, clears the basket rim and misses its first reach by; how long it holds
+    a grip closed on an object before lifting it (s, at speed 1)."""
 
     hover: tuple[float, float]
     carry_arc: tuple[float, float]
@@ -45,6 +46,7 @@ class Rig(Protocol):
     rest_grip_open: bool
     rise_first_m: float
     hands_take_turns: bool
+    close_s: float
 
     def head(self, t: float) -> np.ndarray: ...
 
@@ -92,6 +94,8 @@ class HumanRig:
     rest_grip_open = True
     rise_first_m = 0.0
     hands_take_turns = False
+    close_s = 1.05
+    """The fingers need most of it to close on a toy (with the robot's 0.35 s, 17 of 77 human pinches slipped)."""
     grasp_above_centre_m = 0.01
     """The pinch closes a little above the centre, so the index tip stays off the table."""
     grasp_pitch = 0.15
@@ -158,6 +162,9 @@ class RobotRig:
     hands_take_turns = False
     """Kneeling, the front feet collide when both grippers are near the middle: one hand waits to carry its
     toy over until the other has left the basket."""
+    close_s = 0.35
+    """The jaw stops on a toy in about 0.2 s. A longer wait, with nothing in the observation to time it, is one a
+    policy trained on it stalls in (docs/cpu-recipe.md)."""
     grasp_above_centre_m = 0.003
     pad_offset_m = 0.015
     """The fixed pad's inner face is this far to the side of the eef site (+y for the right gripper, -y left);

@@ -18,11 +18,6 @@ from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import HumanRig, PathOperator, Rig, RobotRig
 from human2locoman.tasks.toy_collection import ToyCollection
 
-CLOSE_S = 0.35
-"""How long the hand stays on the toy after closing before it lifts (s, at speed 1): the time the grip needs
-to close on it (the robot's jaw stops on a toy in about 0.2 s) and no longer. A wait beyond that is one no
-observation can time, and a policy trained on it stalls there (docs/cpu-recipe.md)."""
-
 
 def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: Any) -> PathOperator:
     """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
@@ -89,7 +84,7 @@ def _pick_and_place(
     if rig.rise_first_m > 0:
         path.add(seconds(0.4), rest + rig.rise_first_m * up, rig.rest_grip_open)
     path.add(seconds(1.0), missed, rig.rest_grip_open).add(seconds(0.35), ready, True).hold(style.pause_s)
-    descend_s, close_s, lift_s = seconds(0.6), seconds(CLOSE_S), seconds(0.5)
+    descend_s, close_s, lift_s = seconds(0.6), seconds(rig.close_s), seconds(0.5)
     pick_s = descend_s + 0.15 + close_s + lift_s
     if path.end_s + pick_s < carry_after_s:
         path.hold(carry_after_s - pick_s - path.end_s)
