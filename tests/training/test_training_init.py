@@ -93,3 +93,26 @@ def test_incompatible_init_is_one_line_config_error(pretrained: tuple[torch.nn.M
     deeper = _mxt(ROBOT, seed=0, trunk_encoder_layers=3)
     with pytest.raises(ConfigError, match="does not fit"):
         ckpt.initialize_from(deeper, directory, "trunk")
+
+
+@pytest.mark.parametrize("held", [2, 1])
+def test_freeze_trunk_steps_hold_the_copied_trunk_that_long(
+    pretrained: tuple[torch.nn.Module, Path], tmp_path: Path, held: int
+) -> None:
+    from human2locoman.data.synthetic import write_dataset
+    from human2locoman.training.trainer import Trainer
+
+    source, directory = pretrained
+    write_dataset(tmp_path / "robot", ROBOT[0], 2, 12, image_size=(32, 64), seed=0)
+    overrides = ["steps=2", f"init.checkpoint={directory}", f"init.freeze_trunk_steps={held}", "optimizer.lr=1e-2"]
+    Trainer(load_preset("mxt-finetune-smoke", overrides), [tmp_path / "robot"], tmp_path / "run", progress=False).fit()
+    policy, _ = ckpt.load_policy(tmp_path / "run" / "checkpoints" / "last")
+    theirs, mine = source.state_dict(), policy.state_dict()
+    trunk = [k for k in mine if k.startswith("trunk.") and k.endswith("weight")]
+    kept = [torch.equal(mine[k], theirs[k]) for k in trunk]
+    assert all(kept) if held == 2 else not any(kept)
+
+
+def test_freeze_trunk_steps_must_not_be_negative() -> None:
+    with pytest.raises(ConfigError, match="freeze_trunk_steps"):
+        load_preset("mxt-finetune-smoke", ["init.freeze_trunk_steps=-1"])

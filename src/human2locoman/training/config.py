@@ -101,15 +101,20 @@ class InitConfig:
 
     ``checkpoint`` is a checkpoint directory (or None: random init); ``mode`` ``trunk`` copies only the
     trunk, ``trunk+tokenizer_attention`` also the tokenizers' cross-attention of shared modalities.
+    ``freeze_trunk_steps``: for that many first steps the copied trunk is held (learning rate 0) while the
+    new tokenizers and detokenizers learn to use it, then everything trains (linear probing, then
+    finetuning: Kumar et al. 2022, "Fine-Tuning can Distort Pretrained Features").
     """
 
     checkpoint: str | None = None
     mode: InitMode = "trunk"
+    freeze_trunk_steps: int = 0
 
     def __post_init__(self) -> None:
         if self.checkpoint is not None and not isinstance(self.checkpoint, str):
             raise ConfigError(f"init.checkpoint must be a path or null, got {self.checkpoint!r}")
         _check_choice("init.mode", self.mode, typing.get_args(InitMode))
+        _check_positive("init.freeze_trunk_steps", self.freeze_trunk_steps, allow_zero=True)
 
 
 @dataclass

@@ -60,6 +60,17 @@ Any other change breaks the exact resume and is refused unless the trainer is to
 Batch = dict[str, dict[str, Tensor]]
 
 
+def _parameter_groups(policy: nn.Module, hold_trunk_steps: int) -> tuple[list[dict[str, Any]], list[int]]:
+    """The optimizer's parameter groups and, per group, the step before which it is held (learning rate 0): one
+    group, or with ``hold_trunk_steps`` the trunk's parameters in a second group held that long."""
+    trainable = [(name, p) for name, p in policy.named_parameters() if p.requires_grad]
+    if not hold_trunk_steps:
+        return [{"params": [p for _, p in trainable]}], [0]
+    trunk = [p for name, p in trainable if name.startswith(ckpt.TRUNK_PREFIX)]
+    rest = [p for name, p in trainable if not name.startswith(ckpt.TRUNK_PREFIX)]
+    return [{"params": rest}, {"params": trunk}], [0, hold_trunk_steps]
+
+
 def step_checkpoint(step: int) -> str:
     """The name of the checkpoint kept at ``step`` (``keep_checkpoints``): ``step_000500``."""
     return f"step_{step:06d}"
@@ -328,8 +339,8 @@ class Trainer:
             copied = ckpt.initialize_from(policy, c.init.checkpoint, c.init.mode)
             log.info("initialised %d tensors from %s (%s)", len(copied), c.init.checkpoint, c.init.mode)
         policy.to(device)
-        trainable = [p for p in policy.parameters() if p.requires_grad]
-        optimizer = adamw(trainable, c.optimizer.lr, c.optimizer.weight_decay, device)
+        groups, held_until = _parameter_groups(policy, c.init.freeze_trunk_steps if c.init.checkpoint else 0)
+        optimizer = adamw(groups, c.optimizer.lr, c.optimizer.weight_decay, device)
         start_step, best, rng_states = 0, None, None
         if resumed is not None:
             start_step, best, rng_states = self._restore(resumed, policy, optimizer)
@@ -355,8 +366,9 @@ class Trainer:
                 f"batch {c.batch_size}, {self.precision.name} on {device}, {context.world_size} process(es)"
             )
             for step in range(start_step, c.steps):
-                for group in optimizer.param_groups:
-                    group["lr"] = c.optimizer.lr_at(step, c.steps)
+                lr = c.optimizer.lr_at(step, c.steps)
+                for group, until in zip(optimizer.param_groups, held_until, strict=True):
+                    group["lr"] = 0.0 if step < until else lr
                 loss, info = self._train_step(model, optimizer, _to_device(next(batches), device))
                 if not math.isfinite(loss):
                     self._diverged(step, run_log)
@@ -371,7 +383,6 @@ class Trainer:
                         self._save(BEST, policy, None, loaders, done, val_loss, val_loss)
                 if done % c.log_every == 0 or done == c.steps:
                     rate = window_steps * c.batch_size / max(time.perf_counter() - window_start, 1e-9)
-                    lr = optimizer.param_groups[0]["lr"]
                     run_log.scalars(done, {**info, "lr": lr, "samples_per_s": rate}, "train/")
                     window_start, window_steps = time.perf_counter(), 0
                 if done % c.checkpoint_every == 0 or done == c.steps:
