@@ -44,7 +44,8 @@ class ChannelsLastAdamW(torch.optim.AdamW):
 
 
 def adamw(
-    parameters: Iterable[nn.Parameter], lr: float, weight_decay: float, device: torch.device
+    parameters: Iterable[nn.Parameter] | Iterable[dict[str, Any]], lr: float, weight_decay: float, device: torch.device
 ) -> ChannelsLastAdamW:
-    """The training optimizer over ``parameters``: fused on CPU and CUDA (one kernel per step)."""
+    """The training optimizer over ``parameters`` (or parameter groups): fused on CPU and CUDA (one kernel per
+    step)."""
     return ChannelsLastAdamW(parameters, lr=lr, weight_decay=weight_decay, fused=device.type in ("cpu", "cuda"))
