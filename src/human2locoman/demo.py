@@ -1,9 +1,10 @@
 """``h2l demo``: the smallest complete loop on the bundled simulation, end to end.
 
-A tiny experiment (``experiment.plan`` presets ``demo``, and ``demo-smoke`` for the tests): scripted human
-and robot demonstrations of unimanual toy collection, MXT pretrained on the human demonstrations and
-finetuned on the robot ones, MXT from scratch for comparison, rollouts on in- and out-of-distribution toys
-with a video, and the report (``experiment.report``). A rerun into the same folder skips finished stages.
+A tiny experiment (``experiment.plan`` presets ``demo``, and ``demo-smoke`` for the tests): scripted robot
+demonstrations of unimanual toy collection (with DART noise), MXT trained on them at the CPU scale, rollouts
+on in- and out-of-distribution toys with a video, and the report (``experiment.report``). Human
+pretraining is left to ``h2l experiment``: within the demo's budget it made the policy worse
+(docs/cpu-recipe.md). A rerun into the same folder skips finished stages.
 """
 
 from __future__ import annotations

@@ -59,7 +59,7 @@ class ExperimentPlan:
     step than the paper's 60k); ``train_overrides``: ``key=value`` settings of every training run;
     ``pretrain_steps``: steps of the pretraining runs (None: ``train_steps``); ``robot_action_noise``: the
     robot demonstrations' DART noise, metres (``tasks.collect.CommandNoise``; 0 = none); ``replan_every``: the
-    rollouts' re-planning interval in steps (None: each checkpoint's chunk size, the paper's).
+    rollouts' re-planning interval in steps (None: each checkpoint's own, ``replan_every_of``).
     """
 
     name: str
@@ -152,12 +152,12 @@ PLANS = {
         max_steps=12, videos=1,
     ),
     "demo": ExperimentPlan(
-        "demo", human_episodes=12, robot_sets=(6,), training="smoke", methods=(Method("mxt"), Method("mxt", True)),
-        train_steps=60, rollouts=2, ood_rollouts=2, max_steps=300, videos=1,
+        "demo", human_episodes=60, robot_sets=(40,), training="quick", methods=(Method("mxt"),), train_steps=2000,
+        rollouts=8, ood_rollouts=4, max_steps=360, videos=1, workers=2, lr_scale=6.0, robot_action_noise=0.01,
     ),
     "demo-smoke": ExperimentPlan(
-        "demo-smoke", human_episodes=2, robot_sets=(2,), training="smoke", methods=(Method("mxt"), Method("mxt", True)),
-        train_steps=2, rollouts=1, ood_rollouts=1, max_steps=12, videos=1,
+        "demo-smoke", human_episodes=2, robot_sets=(2,), training="smoke", methods=(Method("mxt"),), train_steps=2,
+        rollouts=1, ood_rollouts=1, max_steps=12, videos=1,
     ),
     "quick": ExperimentPlan(
         "quick", human_episodes=100, robot_sets=(20, 40), training="quick", train_steps=2000, rollouts=24,
