@@ -139,6 +139,19 @@ def test_cli_records_a_stream_and_replays_it_to_the_same_episodes(tmp_path: Path
         assert np.array_equal(live.actions[key], again.actions[key])
 
 
+@pytest.mark.parametrize("flag", ["--record-stream", "--view"])
+def test_an_existing_stream_or_video_file_is_never_replaced(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], flag: str
+) -> None:
+    mine = tmp_path / "mine.bin"
+    mine.write_bytes(b"the user's file")
+    assert main(teleop_args(tmp_path / "out", "--episodes", "1", "--episode-s", "0.5", flag, str(mine))) == 2
+    assert mine.read_bytes() == b"the user's file"
+    [error] = capsys.readouterr().err.strip().splitlines()
+    assert flag in error and "mine.bin" in error and "exists" in error
+    assert not list((tmp_path / "out").glob("episode_*.hdf5"))
+
+
 def test_cli_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     replay = teleop_args(tmp_path, "--episodes", "1")
     replay[replay.index("scripted")] = "replay"

@@ -68,6 +68,9 @@ def collect_human_command(args: argparse.Namespace) -> int:
 
 
 def _run_session(args: argparse.Namespace, body: str) -> int:
+    for flag, path in (("--record-stream", args.record_stream), ("--view", args.view)):
+        if path is not None and path.exists():
+            raise ConfigError(f"{flag} {path}: exists; name a new file (an existing one is never replaced)")
     with outdir.claim(args.out):  # numbering resumes after the episodes there, never replacing one
         return _record(args, body)
 
