@@ -71,6 +71,16 @@ def test_resume_refuses_a_config_change_that_breaks_the_exact_resume(tmp_path: P
     assert resumed.start_step == 2 and ckpt.read_meta(tmp_path / "run" / "checkpoints" / "last").step == 4
 
 
+def test_resume_refuses_other_data(tmp_path: Path) -> None:
+    data = make_dataset(tmp_path, "locoman_unimanual_right", episodes=3, length=10)
+    other = make_dataset(tmp_path / "other", "locoman_unimanual_right", episodes=3, length=10, seed=5)
+    Trainer(tiny_config(steps=2), [data], tmp_path / "run", progress=False).fit()
+    assert ckpt.read_meta(tmp_path / "run" / "checkpoints" / "last").data_dirs == [str(data.resolve())]
+    with pytest.raises(ConfigError, match=r"--data .* -> .*other"):
+        Trainer(tiny_config(steps=4), [other], tmp_path / "run", resume=True, progress=False).fit()
+    assert Trainer(tiny_config(steps=4), [data], tmp_path / "run", resume=True, progress=False).fit().start_step == 2
+
+
 def test_resume_without_checkpoint_is_a_config_error(tmp_path: Path) -> None:
     data = make_dataset(tmp_path, "human_unimanual_left", episodes=2, length=6)
     with pytest.raises(Exception, match="--resume") as info:

@@ -43,7 +43,8 @@ META_FILE = "checkpoint.json"
 @dataclass
 class CheckpointMeta:
     """Everything besides tensors. ``embodiments`` maps name -> ``Embodiment.to_dict()``;
-    ``rng_states`` holds one :func:`rng_state` per rank; ``image_sizes`` maps view -> ``[H, W]``."""
+    ``rng_states`` holds one :func:`rng_state` per rank; ``image_sizes`` maps view -> ``[H, W]``;
+    ``data_dirs``: the episode folders it was trained on, absolute (empty in checkpoints from before)."""
 
     model_name: str
     model_config: dict[str, Any]
@@ -57,6 +58,7 @@ class CheckpointMeta:
     best_val_loss: float | None = None
     val_loss: float | None = None
     rng_states: list[dict[str, Any]] = field(default_factory=list)
+    data_dirs: list[str] = field(default_factory=list)
     package_version: str = __version__
     format_version: int = FORMAT_VERSION
 

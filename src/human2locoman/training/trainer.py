@@ -318,6 +318,7 @@ class Trainer:
             seed=self.config.seed,
             best_val_loss=best,
             val_loss=val,
+            data_dirs=[str(d.resolve()) for d in self.data_dirs],
         )
 
     # ------------------------------------------------------------------------------------------ loop
@@ -462,6 +463,9 @@ class Trainer:
             for key, old, new in config_changes(before, now)
             if not any(key == k or key.startswith(f"{k}.") for k in RESUMABLE_KEYS)
         ]
+        data = [str(d.resolve()) for d in self.data_dirs]
+        if meta.data_dirs and meta.data_dirs != data:
+            changes.append(f"--data {' '.join(meta.data_dirs)} -> {' '.join(data)}")
         if changes and not self.accept_changes:
             raise ConfigError(
                 f"--resume: {last} was trained with other settings ({', '.join(changes)}); an exact resume needs "
