@@ -95,7 +95,7 @@ class HumanRig:
     rise_first_m = 0.0
     hands_take_turns = False
     close_s = 1.05
-    """The fingers need most of it to close on a toy (with the robot's 0.35 s, 17 of 77 human pinches slipped)."""
+    """The fingers need most of it to close on a toy (at the robot's 0.35 s, 17 pinches slipped in a minute)."""
     grasp_above_centre_m = 0.01
     """The pinch closes a little above the centre, so the index tip stays off the table."""
     grasp_pitch = 0.15
