@@ -96,6 +96,16 @@ def test_unknown_json_keys_are_ignored_and_missing_ones_named(tmp_path: Path) ->
         ckpt.read_meta(out)
 
 
+def test_a_checkpoint_from_before_an_optional_field_still_loads(tmp_path: Path) -> None:
+    out = ckpt.save_checkpoint(tmp_path / "c", _model(), _meta())
+    raw = json.loads((out / ckpt.META_FILE).read_text())
+    for added_later in ("data_dirs", "rng_states", "best_val_loss", "package_version"):
+        del raw[added_later]
+    (out / ckpt.META_FILE).write_text(json.dumps(raw))
+    meta = ckpt.read_meta(out)
+    assert meta.data_dirs == [] and meta.rng_states == [] and meta.step == 3
+
+
 def test_atomic_replace_and_recovery_of_an_interrupted_swap(tmp_path: Path) -> None:
     model = _model()
     target = tmp_path / "last"

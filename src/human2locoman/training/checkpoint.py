@@ -78,7 +78,11 @@ class CheckpointMeta:
         if not isinstance(version, int) or version > FORMAT_VERSION:
             log.warning("%s: checkpoint format %s is newer than this package's %d", where, version, FORMAT_VERSION)
         known = {f.name for f in dataclasses.fields(cls)}
-        required = {f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING} - {"rng_states"}
+        required = {
+            f.name
+            for f in dataclasses.fields(cls)
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        }
         missing = sorted(required - set(raw))
         if missing:
             raise DataError(where, "missing field(s) " + ", ".join(missing))
