@@ -79,6 +79,11 @@ class Experiment:
     def pretrain_dir(self, model: str) -> Path:
         return self.out / "runs" / f"{model}-pretrain"
 
+    @property
+    def runs(self) -> list[tuple[Method, int]]:
+        """``(method, robot set size)`` of every training run, in the order they are trained and evaluated."""
+        return [(m, n) for n in self.plan.robot_sets for m in self.plan.methods]
+
     def run_dir(self, method: Method, size: int) -> Path:
         return self.out / "runs" / f"{method.key}-{size}"
 
@@ -130,7 +135,7 @@ def run_experiment(experiment: Experiment) -> Path:
     _check_plan(experiment)
     atomic.write_text(out / PLAN_FILE, json.dumps(experiment.to_dict(), indent=1) + "\n")
     pretrained_models = sorted({m.model for m in plan.methods if m.pretrained})
-    runs = [(m, n) for n in plan.robot_sets for m in plan.methods]
+    runs = experiment.runs
     stages = StageLog(out, total=int(plan.needs_human) + 1 + len(pretrained_models) + len(runs) + 2)
 
     if plan.needs_human:
@@ -217,15 +222,13 @@ def evaluated(experiment: Experiment) -> bool:
     path = experiment.out / EVAL_DIR / JSON_FILE
     if not path.exists():
         return False
-    plan = experiment.plan
-    runs = [(m, n) for n in plan.robot_sets for m in plan.methods]
+    plan, runs = experiment.plan, experiment.runs
     results = [experiment.run_dir(m, n) / RESULT_FILE for m, n in runs]
     if not all(r.exists() and r.stat().st_mtime_ns <= path.stat().st_mtime_ns for r in results):
         return False
     done = json.loads(path.read_text())
-    wanted = {"rollouts": plan.rollouts, "ood_rollouts": plan.ood_rollouts, "max_steps": plan.max_steps,
-              "replan_every": plan.replan_every}  # fmt: skip
-    same = all(done["settings"].get(key) == value for key, value in wanted.items())
+    settings = [key for key in EVAL_KEYS if key != "methods"]  # the methods: the labels, below
+    same = all(done["settings"].get(key) == getattr(plan, key) for key in settings)
     return same and [c["label"] for c in done["checkpoints"]] == [experiment.label(m, n) for m, n in runs]
 
 

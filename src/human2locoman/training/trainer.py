@@ -318,7 +318,7 @@ class Trainer:
             seed=self.config.seed,
             best_val_loss=best,
             val_loss=val,
-            data_dirs=[str(d.resolve()) for d in self.data_dirs],
+            data_dirs=self._recorded_data(),
         )
 
     # ------------------------------------------------------------------------------------------ loop
@@ -444,6 +444,10 @@ class Trainer:
         meta.rng_states = states
         ckpt.save_checkpoint(self.checkpoint_dir / name, policy, meta, optimizer)
 
+    def _recorded_data(self) -> list[str]:
+        """The data folders as a checkpoint records them (``CheckpointMeta.data_dirs``): absolute."""
+        return [str(d.resolve()) for d in self.data_dirs]
+
     def _resume_meta(self) -> ckpt.CheckpointMeta:
         """``checkpoints/last``'s metadata, refused when its model or (unless ``accept_changes``) its config
         differs from this run's beyond :data:`RESUMABLE_KEYS`."""
@@ -463,7 +467,7 @@ class Trainer:
             for key, old, new in config_changes(before, now)
             if not any(key == k or key.startswith(f"{k}.") for k in RESUMABLE_KEYS)
         ]
-        data = [str(d.resolve()) for d in self.data_dirs]
+        data = self._recorded_data()
         if meta.data_dirs and meta.data_dirs != data:
             changes.append(f"--data {' '.join(meta.data_dirs)} -> {' '.join(data)}")
         if changes and not self.accept_changes:
