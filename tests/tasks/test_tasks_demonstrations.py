@@ -13,6 +13,7 @@ import yaml
 
 from human2locoman.data.validate import check_episode
 from human2locoman.tasks.collect import FAILED_DIR, LOG_FILE, MAX_TRIES_FACTOR, CollectConfig, Demonstrator, collect
+from human2locoman.tasks.operators.rigs import RobotRig
 from human2locoman.tasks.operators.toy_collection import toy_collection_operator
 from human2locoman.tasks.registry import load_config
 from human2locoman.tasks.toy_collection import ToyCollection
@@ -24,6 +25,10 @@ images on AMD (EPYC): unimanual-right 30/30 (seeds 0-29), bimanual 20/20 (0-19);
 ROBOT_SEEDS, ROBOT_AT_LEAST = range(4), 3
 """LocoMan's on at least 3 of seeds 0-3. Measured on AMD: unimanual-right 20/20, bimanual 20/20 (seeds 0-19); on
 Intel: 20/20 in every mode."""
+MISS_M, MISS_AT_LEAST = 0.01, 3
+"""LocoMan's toy grasp, centred between its jaws, takes a 1 cm lateral reach error either way on at least 3 of
+seeds 0-3. Measured on AMD (seeds 5000-5011, unimanual-right): 11/12 at -1 cm and 12/12 at +1 cm; with the toy
+against the fixed pad instead, 0/12 at -1 cm (docs/cpu-recipe.md)."""
 WRONG_PLACE_SEEDS = (1, 2, 3)
 """Seeds released into the wrong place: none may succeed, and at least all but one grasp their toy first."""
 
@@ -69,6 +74,17 @@ def test_robot_operator_succeeds_through_the_teleop_mapping_and_controller(mode:
     finally:
         demonstrator.close()
     succeed_at_least(results, ROBOT_AT_LEAST)
+
+
+@pytest.mark.parametrize("miss_m", [-MISS_M, MISS_M])
+def test_robot_grasp_takes_a_lateral_reach_error_either_way(miss_m: float, monkeypatch, succeed_at_least) -> None:  # type: ignore[no-untyped-def]
+    aimed = RobotRig.grasp_target
+    monkeypatch.setattr(RobotRig, "grasp_target", lambda *args: aimed(*args) + np.array([0.0, miss_m, 0.0]))
+    demonstrator = Demonstrator(CollectConfig(body="locoman", mode="unimanual-right"))
+    try:
+        succeed_at_least({seed: demonstrator.run(seed).result for seed in ROBOT_SEEDS}, MISS_AT_LEAST)
+    finally:
+        demonstrator.close()
 
 
 def test_doing_nothing_scores_zero(human: Demonstrator) -> None:

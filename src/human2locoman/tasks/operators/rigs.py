@@ -29,6 +29,9 @@ ROBOT_HEAD = (0.0, 0.0, 1.6)
 ROBOT_WRISTS = {"right": (0.35, -0.2, 1.25), "left": (0.35, 0.2, 1.25)}
 ROBOT_OPEN_GRIP_RAD = 1.4
 """Gripper angle the robot operator opens to before a grasp (about 6 cm between the pads)."""
+ROBOT_OPEN_GAP_M = 0.056
+"""The room between the fixed pad and the jaw opened to ``ROBOT_OPEN_GRIP_RAD`` that still closes on an object
+(measured: an object centred by it takes a reach error of about 1.2 cm either way, docs/cpu-recipe.md)."""
 TURN_S = 1.0
 """The human turns the wrist to the pinch yaw over the first second (while reaching)."""
 
@@ -162,9 +165,11 @@ class RobotRig:
     """The fixed pad's inner face is this far to the side of the eef site (+y for the right gripper, -y left);
     the jaw closes from the other side."""
     pad_clearance_m = 0.004
+    """The least room left between the fixed pad and the object."""
 
-    def __init__(self, env: Any, mapping: MappingConfig | None = None) -> None:
+    def __init__(self, env: Any, mapping: MappingConfig | None = None, centre_in_jaws: bool = False) -> None:
         self.mapping = mapping or MappingConfig()
+        self.centre_in_jaws = centre_in_jaws
         self.from_above = env.config.mode == "bimanual"
         if self.from_above:
             self.hover = (0.05, 0.07)
@@ -178,9 +183,13 @@ class RobotRig:
         return self._head
 
     def grasp_target(self, hand: str, centre: np.ndarray, width: float) -> np.ndarray:
-        """The object's side just clear of the fixed pad, so the closing jaw presses it against the pad."""
+        """The object's side just clear of the fixed pad, or with ``centre_in_jaws`` midway between the pad and
+        the open jaw, so that the closing jaw presses it against the pad."""
         side = 1.0 if hand == "right" else -1.0
-        lateral = side * (width / 2.0 + self.pad_clearance_m - self.pad_offset_m)
+        clearance = self.pad_clearance_m
+        if self.centre_in_jaws:
+            clearance = max(clearance, (ROBOT_OPEN_GAP_M - width) / 2.0)
+        lateral = side * (width / 2.0 + clearance - self.pad_offset_m)
         return np.asarray(centre) + np.array([0.0, lateral, self.grasp_above_centre_m])
 
     def approach(self, hover_m: float, error: tuple[float, float]) -> np.ndarray:

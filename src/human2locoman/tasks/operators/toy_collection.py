@@ -3,7 +3,8 @@
 Each active hand gets its own :class:`Style` (speed, pauses, approach distance, a reach error corrected
 before closing in, tremor) drawn from the episode seed, so episodes differ the way a person's do. The
 human pinches from above with the wrist turned across the toy's narrow side; the robot comes in from
-behind with its forward-pointing gripper open and presses the toy against its fixed pad.
+behind with its forward-pointing gripper open, the toy midway between its jaws, and presses the toy against
+its fixed pad.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: Any) ->
         rig: Rig = HumanRig(env, pinches)
     else:
         widths = {hand: _width_across_y(toy, yaws[hand]) for hand, toy in plan.targets.items()}
-        rig = RobotRig(env)
+        rig = RobotRig(env, centre_in_jaws=True)
     to_unified = geometry.pose_inverse(env.agent.unified_frame)
     hands = list(plan.targets)
     if rig.hands_take_turns:
