@@ -1,5 +1,6 @@
 """Training throughput of MXT at the CPU scale (``mxt-scratch-quick``) against the paper's scale at the same
-images (the quick images on the task preset's model), in one run.
+images (the quick images on the task preset's model), and of HIT at the CPU scale (``hit-quick``) with and
+without its pooled image tokens (``token_grid``), in one run.
 
 One optimizer step (forward, backward, AdamW) on a synthetic batch of LocoMan unimanual-right samples in the
 dataset's format; the median of ``--repeats`` steps after two warm-up steps, the two scales interleaved.
@@ -32,6 +33,8 @@ SCALES = {
         "mxt-scratch-toy_collection",
         ["batch_size=32", "data.chunk_size=60", "data.image_sizes.main=[60,160]", "data.image_sizes.wrist=[60,80]"],
     ),
+    "HIT, CPU scale (hit-quick, 8 tokens per view)": ("hit-quick", []),
+    "HIT, CPU scale, a token per feature-map position": ("hit-quick", ["model.config.token_grid=null"]),
 }
 
 
@@ -48,6 +51,9 @@ def step_timer(preset: str, overrides: list[str]) -> tuple[Callable[[], float], 
     generator = torch.Generator().manual_seed(0)
     sample: dict[str, torch.Tensor] = {f"obs.{v}": torch.randn(batch_size, 3, *sizes[v], generator=generator)
                                        for v in embodiment.images}  # fmt: skip
+    if config.data.get("future_images"):
+        for v in embodiment.images:
+            sample[f"future.{v}"] = torch.randn(batch_size, 3, *sizes[v], generator=generator)
     for name, dim in policy.learning_dims("proprio").items():
         sample[f"obs.{name}"] = torch.randn(batch_size, dim, generator=generator)
     for name, dim in policy.learning_dims("actions").items():

@@ -58,3 +58,22 @@ def test_small_cnn_config_errors(make_policy: Callable) -> None:
         make_policy("mxt", ["locoman_unimanual_right"], backbone="conv", conv_widths=[8, 8])
     with pytest.raises(ConfigError, match="pretrained_backbone"):
         make_policy("mxt", ["locoman_unimanual_right"], backbone="conv", pretrained_backbone="r18.pth")
+
+
+def test_hit_token_grid_pools_each_view_to_that_many_tokens(make_policy: Callable, make_batch: Callable) -> None:
+    body = "locoman_unimanual_right"
+    batch = make_batch([body])[body]
+    images = [batch[f"obs.{view}"] for view in ("main", "wrist")]
+    counts = {}
+    for grid in (None, [1, 2]):
+        policy = make_policy("hit", [body], backbone="conv", conv_widths=[8, 8, 16], token_grid=grid)
+        tokens, positions = policy.tokenizers[body]["image"](images)
+        assert tokens.shape[1] == positions.shape[0]
+        counts[str(grid)] = tokens.shape[1]
+        loss, _ = policy({body: batch})
+        assert torch.isfinite(loss)
+    assert counts["[1, 2]"] == 2 * 2
+    assert counts["None"] > counts["[1, 2]"]
+    for bad in ([2], [0, 4], [2.5, 4], 3):
+        with pytest.raises(ConfigError, match="token_grid"):
+            make_policy("hit", [body], token_grid=bad)

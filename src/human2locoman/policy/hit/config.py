@@ -14,7 +14,9 @@ class HITConfig(PolicyConfig):
 
     The table's "4 encoder + 4 decoder layers" become ``encoder_layers + decoder_layers`` = 8 blocks of
     one stack: HIT has no separate encoder. ``feedforward_dim`` is not in the paper (512 chosen).
-    ``feature_loss_weight`` weighs the L2 loss on predicted image features.
+    ``feature_loss_weight`` weighs the L2 loss on predicted image features. ``token_grid`` (rows, columns)
+    average-pools each view's feature map to that many tokens (the CPU scale's deviation, as MXT's
+    ``image_tokens``); ``None`` keeps one token per feature-map position, as the paper's HIT.
     """
 
     hidden_dim: int = 128
@@ -24,6 +26,7 @@ class HITConfig(PolicyConfig):
     feedforward_dim: int = 512
     dropout: float = 0.1
     feature_loss_weight: float = 0.001
+    token_grid: tuple[int, int] | None = None
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -37,3 +40,10 @@ class HITConfig(PolicyConfig):
             raise ConfigError(f"policy.hidden_dim {self.hidden_dim} must be divisible by heads and by 4")
         if self.feature_loss_weight < 0:
             raise ConfigError(f"policy.feature_loss_weight must be >= 0, got {self.feature_loss_weight}")
+        grid = self.token_grid
+        if grid is not None and not (
+            isinstance(grid, tuple)
+            and len(grid) == 2
+            and all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in grid)
+        ):
+            raise ConfigError(f"policy.token_grid must be two positive integers [rows, columns], got {grid!r}")

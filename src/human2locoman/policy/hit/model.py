@@ -2,6 +2,8 @@
 
     [proprio token | image feature tokens (N) | h action queries | N future-feature queries]
 
+(N: every feature-map position of every view, or ``token_grid`` pooled positions per view.)
+
 Per embodiment: the image encoder (ResNet-18, finetuned, shared by its views, 1x1 projection, 2D sine
 position and view embedding) and the proprio projection (tokenizers), an action head and a feature
 head (detokenizers); shared: the self-attention stack and the queries (trunk).
@@ -34,6 +36,7 @@ class ImageEncoder(nn.Module):
     def __init__(self, num_views: int, config: HITConfig) -> None:
         super().__init__()
         self.features = config.image_features(config.hidden_dim)
+        self.token_grid = config.token_grid
         self.view_embedding = nn.Parameter(torch.zeros(num_views, config.hidden_dim))
 
     def forward(self, images: Sequence[Tensor]) -> tuple[Tensor, Tensor]:
@@ -41,6 +44,8 @@ class ImageEncoder(nn.Module):
         contents, positions = [], []
         for i, x in enumerate(images):
             projected = self.features.project(self.features.feature_map(x))
+            if self.token_grid is not None:
+                projected = F.adaptive_avg_pool2d(projected, self.token_grid)
             _, dim, height, width = projected.shape
             contents.append(projected.flatten(2).mT)
             code = sine_position_2d(height, width, dim, x.device).to(projected.dtype)
