@@ -306,5 +306,5 @@ def test_hit_presets_ask_for_future_images() -> None:
     from human2locoman.training.config import train_config
     from human2locoman.training.presets import resolve
 
-    assert DataConfig(**train_config(resolve("hit-toy_collection")).data).future_images
-    assert not DataConfig(**train_config(resolve("mxt-scratch-toy_collection")).data).future_images
+    assert train_config(resolve("hit-toy_collection")).data.future_images
+    assert not train_config(resolve("mxt-scratch-toy_collection")).data.future_images

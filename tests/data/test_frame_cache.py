@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+from dataclasses import replace
 from pathlib import Path
 
 import h5py
@@ -126,7 +127,7 @@ def test_loader_reuses_cache_and_matches_decoding(tmp_path: Path) -> None:
     stamps = [p.stat().st_mtime_ns for p in manifests]
     again = build_loaders([directory], options, 2, 0, 0, progress=False)
     assert [p.stat().st_mtime_ns for p in manifests] == stamps
-    options.cache = "off"
+    options = replace(options, cache="off")
     decoded = build_loaders([directory], options, 2, 0, 0, progress=False)
     for index in (0, 13, 23):
         a, b, c = cached.train_dataset[index], again.train_dataset[index], decoded.train_dataset[index]
@@ -144,7 +145,7 @@ def test_cache_dir_option_and_skip_bad_in_the_loader(tmp_path: Path) -> None:
     )
     with pytest.raises(DataError, match=r"episode_2\.hdf5"):
         build_loaders([directory], options, 2, 0, 0, progress=False)
-    options.skip_bad = True
+    options = replace(options, skip_bad=True)
     loaders = build_loaders([directory], options, 2, 0, 0, progress=False)
     assert [r.path for r in loaders.train_dataset.records] == paths[:2]
     assert not (directory / ".h2l_cache").exists()
@@ -161,7 +162,7 @@ def test_unwritable_cache_dir_falls_back_to_decoding(tmp_path: Path, caplog: pyt
     with caplog.at_level(logging.WARNING):
         loaders = build_loaders([directory], options, 2, 0, 0, progress=False)
     assert any("decoding frames per sample" in message for message in caplog.messages)
-    options.cache = "off"
+    options = replace(options, cache="off")
     decoded = build_loaders([directory], options, 2, 0, 0, progress=False)
     assert torch.equal(loaders.train_dataset[3]["obs.main"], decoded.train_dataset[3]["obs.main"])
 

@@ -70,9 +70,9 @@ def test_training_preset_of_every_model_stage_and_family(model: str, training: s
         assert config.embodiments == (["human"] if stage == "pretrain" else ["locoman"])
         assert config.optimizer.lr == pytest.approx({"pretrain": 1e-4}.get(stage, 2e-5 if model == "hit" else 5e-5))
         if training == "quick":
-            assert config.data["image_sizes"]["main"] == [60, 160]
+            assert config.data.image_sizes["main"] == (60, 160)
         if training == "full":
-            assert config.data["chunk_size"] == 60  # the paper's TC-Uni chunk
+            assert config.data.chunk_size == 60  # the paper's TC-Uni chunk
 
 
 def test_quick_runs_scale_every_learning_rate_and_apply_the_plan_overrides(tmp_path) -> None:
@@ -84,6 +84,6 @@ def test_quick_runs_scale_every_learning_rate_and_apply_the_plan_overrides(tmp_p
         preset = train_config(training_preset(model, stage, "toy_collection", "unimanual-right", "quick"))
         config = run_config(experiment, model, stage)
         assert config.optimizer.lr == pytest.approx(preset.optimizer.lr * plan.lr_scale)
-        assert config.steps == plan.train_steps and config.model.config["backbone"] == "conv"
+        assert config.steps == plan.train_steps and config.model.config.backbone == "conv"
     unscaled = Experiment(get_plan("smoke"), "toy_collection", "unimanual-right", tmp_path / "smoke")
     assert run_config(unscaled, "mxt", "scratch").optimizer.lr == pytest.approx(5e-5)

@@ -13,13 +13,12 @@ from human2locoman.policy.pretrained import load_pretrained
 from human2locoman.policy.registry import build_policy
 from human2locoman.training import checkpoint as ckpt
 from human2locoman.training.presets import load_preset
-from human2locoman.training.trainer import policy_config
 
 SIZES = {"main": (32, 64), "wrist": (32, 32)}
 
 
 def _mxt(embodiments: list[str], seed: int, **changes: object) -> torch.nn.Module:
-    config = policy_config(load_preset("mxt-pretrain-smoke"))
+    config = load_preset("mxt-pretrain-smoke").model.config.to_dict()
     config.update(changes)
     torch.manual_seed(seed)
     return build_policy(

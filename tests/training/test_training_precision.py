@@ -11,7 +11,7 @@ from h2l_train_helpers import make_dataset, tiny_config
 from human2locoman.errors import ConfigError
 from human2locoman.training import precision
 from human2locoman.training.presets import load_preset
-from human2locoman.training.trainer import Trainer, policy_config
+from human2locoman.training.trainer import Trainer
 
 CPU = torch.device("cpu")
 
@@ -57,8 +57,9 @@ def test_bf16_run_trains(tmp_path: Path) -> None:
 
 def test_trainer_owned_keys_reach_the_policy_config() -> None:
     config = load_preset("mxt-pretrain-smoke", ["channels_last=true", "trunk_dropout=0.25"])
-    values = policy_config(config)
+    values = config.model.config.to_dict()
     assert values["channels_last"] is True and values["trunk_dropout"] == pytest.approx(0.25)
-    assert policy_config(load_preset("hit-smoke", ["trunk_dropout=0.3"]))["dropout"] == pytest.approx(0.3)
+    assert load_preset("hit-smoke", ["trunk_dropout=0.3"]).model.config.to_dict()["dropout"] == pytest.approx(0.3)
+    assert "trunk_dropout" not in config.to_dict()["model"]["config"]  # the top-level key says it
     with pytest.raises(ConfigError, match="top-level 'trunk_dropout'"):
-        policy_config(load_preset("mxt-pretrain-smoke", ["model.config.trunk_dropout=0.2"]))
+        load_preset("mxt-pretrain-smoke", ["model.config.trunk_dropout=0.2"])

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
+from human2locoman.data.dataset import DataConfig
 from human2locoman.errors import ConfigError
+from human2locoman.policy.hit.config import HITConfig
 from human2locoman.training.config import apply_overrides, load_yaml, train_config
 from human2locoman.training.presets import deep_merge, list_presets, load_preset, resolve
 
@@ -36,7 +40,7 @@ def test_preset_matches_paper_table(task: str, variant: str) -> None:
     model, lr, dropout, embodiments = VARIANTS[variant]
     if variant == "mxt-pretrain" and task == "scooping":
         dropout = 0.5
-    assert (config.batch_size, config.steps, config.data["chunk_size"]) == (batch, steps, chunk)
+    assert (config.batch_size, config.steps, config.data.chunk_size) == (batch, steps, chunk)
     assert config.model.name == model
     assert config.optimizer.lr == pytest.approx(lr)
     assert config.optimizer.weight_decay == pytest.approx(1e-4)
@@ -62,7 +66,7 @@ def test_set_overrides_are_yaml_scalars() -> None:
     assert config.steps == 7
     assert config.channels_last is True
     assert config.embodiments == ["locoman_bimanual"]
-    assert config.data["chunk_size"] == 5
+    assert config.data.chunk_size == 5
 
 
 @pytest.mark.parametrize(
@@ -106,8 +110,19 @@ def test_extends_merges_in_order_and_round_trips() -> None:
     raw = resolve("mxt-pretrain-scooping")
     assert "extends" not in raw
     assert deep_merge({"a": {"b": 1, "c": 2}}, {"a": {"c": 3}}) == {"a": {"b": 1, "c": 3}}
-    config = train_config(raw)
-    assert train_config(config.to_dict()) == config
+    for name in list_presets():  # the preset's own keys (as older checkpoints hold them) or every key, as JSON
+        config = train_config(resolve(name))
+        assert train_config(json.loads(json.dumps(config.to_dict()))) == config, name
+
+
+def test_data_and_policy_configs_are_typed_and_resolved_when_the_preset_loads() -> None:
+    config = load_preset("hit-smoke", ["trunk_dropout=0.3", "data.relative_actions=[eef]"])
+    assert isinstance(config.data, DataConfig) and config.data.relative_actions == ("eef",)
+    assert isinstance(config.model.config, HITConfig) and config.model.config.dropout == pytest.approx(0.3)
+    with pytest.raises(ConfigError, match=r"unknown config key 'model\.config\.hiden_dim'"):
+        load_preset("mxt-scratch-smoke", ["model.config.hiden_dim=3"])
+    with pytest.raises(ConfigError, match=r"data\.chunk_size must be a positive integer"):
+        load_preset("mxt-scratch-smoke", ["data.chunk_size=0"])
 
 
 def test_yaml_reads_exponent_floats() -> None:

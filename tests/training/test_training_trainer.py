@@ -134,9 +134,9 @@ def test_co_training_on_human_and_robot_data(tmp_path: Path, cotrain: bool) -> N
 
 
 def test_cotrain_batches_mix_embodiments_and_split_evenly_over_ranks(tmp_path: Path) -> None:
+    from human2locoman.config import from_dict
     from human2locoman.data.dataset import DataConfig
     from human2locoman.data.loader import build_loaders
-    from human2locoman.training.config import from_dict
     from human2locoman.training.distributed import DistContext
 
     dirs = [make_dataset(tmp_path, "human_unimanual_left", 2, 6), make_dataset(tmp_path, "locoman_bimanual", 2, 6)]

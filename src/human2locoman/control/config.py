@@ -4,12 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from human2locoman.errors import ConfigError
-
-
-def _require(condition: bool, message: str) -> None:
-    if not condition:
-        raise ConfigError(message)
+from human2locoman.config import check
 
 
 @dataclass(frozen=True)
@@ -34,16 +29,16 @@ class ControllerConfig:
     max_joint_step: float = 0.3
 
     def __post_init__(self) -> None:
-        _require(self.decimation >= 1, f"controller.decimation must be >= 1, got {self.decimation}")
-        _require(0.0 < self.friction <= 2.0, f"controller.friction must be in (0, 2], got {self.friction}")
-        _require(
+        check(self.decimation >= 1, f"controller.decimation must be >= 1, got {self.decimation}")
+        check(0.0 < self.friction <= 2.0, f"controller.friction must be in (0, 2], got {self.friction}")
+        check(
             0.0 <= self.min_normal_force < self.max_normal_force,
             "controller.min_normal_force must be >= 0 and below controller.max_normal_force",
         )
         for name in ("base_accel_weight", "force_weight", "ik_damping", "max_joint_step"):
-            _require(getattr(self, name) > 0.0, f"controller.{name} must be > 0")
+            check(getattr(self, name) > 0.0, f"controller.{name} must be > 0")
         for name in ("base_kp_linear", "base_kd_linear", "base_kp_angular", "base_kd_angular"):
-            _require(getattr(self, name) >= 0.0, f"controller.{name} must be >= 0")
+            check(getattr(self, name) >= 0.0, f"controller.{name} must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -60,10 +55,10 @@ class SafetyConfig:
 
     def __post_init__(self) -> None:
         for name in ("manipulability_threshold", "gripper_clearance", "foot_clearance", "knee_clearance"):
-            _require(getattr(self, name) >= 0.0, f"safety.{name} must be >= 0")
-        _require(self.joint_limit_margin >= 0.0, "safety.joint_limit_margin must be >= 0")
-        _require(self.ik_iterations >= 1, "safety.ik_iterations must be >= 1")
-        _require(self.ik_tolerance > 0.0, "safety.ik_tolerance must be > 0")
+            check(getattr(self, name) >= 0.0, f"safety.{name} must be >= 0")
+        check(self.joint_limit_margin >= 0.0, "safety.joint_limit_margin must be >= 0")
+        check(self.ik_iterations >= 1, "safety.ik_iterations must be >= 1")
+        check(self.ik_tolerance > 0.0, "safety.ik_tolerance must be > 0")
 
 
 @dataclass(frozen=True)
@@ -76,7 +71,7 @@ class SmoothingConfig:
 
     def __post_init__(self) -> None:
         for name in ("max_linear_speed", "max_angular_speed", "max_gripper_speed"):
-            _require(getattr(self, name) > 0.0, f"smoothing.{name} must be > 0")
+            check(getattr(self, name) > 0.0, f"smoothing.{name} must be > 0")
 
 
 @dataclass(frozen=True)
@@ -91,5 +86,5 @@ class RobotConfig:
     transition_seconds: float = 1.0
 
     def __post_init__(self) -> None:
-        _require(self.settle_seconds >= 0.0, "robot.settle_seconds must be >= 0")
-        _require(self.transition_seconds > 0.0, "robot.transition_seconds must be > 0")
+        check(self.settle_seconds >= 0.0, "robot.settle_seconds must be >= 0")
+        check(self.transition_seconds > 0.0, "robot.transition_seconds must be > 0")

@@ -26,6 +26,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from human2locoman.config import check
 from human2locoman.data import representation, schema
 from human2locoman.data.episode import EpisodeFile
 from human2locoman.data.statistics import DEFAULT_STD_FLOOR, Statistics
@@ -44,7 +45,7 @@ IDLE_OBSERVED = "obs.gripper", 0.02
 tolerance: 0.02 rad, about 1 % of the jaw's range (a jaw closed on a toy still creeps while it squeezes)."""
 
 
-@dataclass
+@dataclass(frozen=True)
 class DataConfig:
     """Options of the data pipeline.
 
@@ -84,27 +85,35 @@ class DataConfig:
     future_images: bool = False
 
     def __post_init__(self) -> None:
-        if not isinstance(self.chunk_size, int) or self.chunk_size < 1:
-            raise ConfigError(f"data.chunk_size must be a positive integer, got {self.chunk_size!r}")
+        check(
+            isinstance(self.chunk_size, int) and self.chunk_size >= 1,
+            f"data.chunk_size must be a positive integer, got {self.chunk_size!r}",
+        )
         sizes: dict[str, tuple[int, int]] = {}
         for view, size in dict(self.image_sizes).items():
-            if len(size) != 2 or not all(isinstance(v, int) and v > 0 for v in size):
-                raise ConfigError(f"data.image_sizes.{view} must be (height, width) positive integers, got {size!r}")
+            check(
+                len(size) == 2 and all(isinstance(v, int) and v > 0 for v in size),
+                f"data.image_sizes.{view} must be (height, width) positive integers, got {size!r}",
+            )
             sizes[view] = (int(size[0]), int(size[1]))
-        self.image_sizes = sizes
-        if not 0.0 <= self.val_fraction < 1.0:
-            raise ConfigError(f"data.val_fraction must be in [0, 1), got {self.val_fraction}")
-        if self.cache not in ("auto", "off"):
-            raise ConfigError(f"data.cache must be 'auto' or 'off', got {self.cache!r}")
-        if self.cache_dir is not None:
-            self.cache_dir = Path(self.cache_dir)
-        if self.dataset_weights is not None:
-            self.dataset_weights = tuple(float(w) for w in self.dataset_weights)
-            if not all(np.isfinite(w) and w > 0 for w in self.dataset_weights):
-                raise ConfigError(f"data.dataset_weights must be positive numbers, got {list(self.dataset_weights)}")
-        if not self.std_floor > 0.0:
-            raise ConfigError(f"data.std_floor must be positive, got {self.std_floor}")
-        self.relative_actions = representation.check_relative(self.relative_actions)
+        check(0.0 <= self.val_fraction < 1.0, f"data.val_fraction must be in [0, 1), got {self.val_fraction}")
+        check(self.cache in ("auto", "off"), f"data.cache must be 'auto' or 'off', got {self.cache!r}")
+        weights = self.dataset_weights
+        if weights is not None:
+            weights = tuple(float(w) for w in weights)
+            check(
+                all(np.isfinite(w) and w > 0 for w in weights),
+                f"data.dataset_weights must be positive numbers, got {list(weights)}",
+            )
+        check(self.std_floor > 0.0, f"data.std_floor must be positive, got {self.std_floor}")
+        normalised = {
+            "image_sizes": sizes,
+            "cache_dir": None if self.cache_dir is None else Path(self.cache_dir),
+            "dataset_weights": weights,
+            "relative_actions": representation.check_relative(self.relative_actions),
+        }
+        for name, value in normalised.items():
+            object.__setattr__(self, name, value)  # frozen: the values as given, in their canonical types
         Augmentation(self.color_jitter, self.random_crop, self.random_shift)
 
     @property

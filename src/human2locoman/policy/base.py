@@ -7,18 +7,17 @@ A batch is ``{embodiment_name: {key: (B, ...)}}`` in the dataset's sample format
 
 from __future__ import annotations
 
-import dataclasses
-import types
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal, Self
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from human2locoman.config import check, check_int, to_dict
 from human2locoman.data.representation import encode_mask, learning_dim
 from human2locoman.embodiments import Embodiment, Modalities
 from human2locoman.errors import ConfigError
@@ -47,14 +46,13 @@ class PolicyConfig:
     def __post_init__(self) -> None:
         if self.loss not in ("l1", "smooth_l1"):
             raise ConfigError(f"policy.loss must be 'l1' or 'smooth_l1', got {self.loss!r}")
-        _require(self.smooth_l1_beta > 0, "smooth_l1_beta", "must be > 0")
+        check(self.smooth_l1_beta > 0, "policy.smooth_l1_beta must be > 0")
         if self.backbone not in ("resnet18", "conv"):
             raise ConfigError(f"policy.backbone must be 'resnet18' or 'conv', got {self.backbone!r}")
         widths = self.conv_widths
-        _require(
+        check(
             isinstance(widths, tuple) and len(widths) >= 3 and all(isinstance(w, int) and w >= 1 for w in widths),
-            "conv_widths",
-            f"must be at least 3 positive integers, got {widths!r}",
+            f"policy.conv_widths must be at least 3 positive integers, got {widths!r}",
         )
         if self.pretrained_backbone is not None and self.backbone != "resnet18":
             raise ConfigError("policy.pretrained_backbone is a ResNet-18 state dict: it needs backbone 'resnet18'")
@@ -69,52 +67,22 @@ class PolicyConfig:
             dim, self.backbone_norm, self.pretrained_backbone, self.channels_last, self.backbone, self.conv_widths
         )
 
-    @classmethod
-    def from_dict(cls, values: Mapping[str, Any]) -> Self:
-        """Build from a JSON/YAML mapping; unknown keys are a ConfigError, lists become tuples."""
-        fields = {f.name: f for f in dataclasses.fields(cls)}
-        unknown = sorted(set(values) - set(fields))
-        if unknown:
-            raise ConfigError(f"{cls.__name__}: unknown option(s) {unknown} (known: {sorted(fields)})")
-        hints = typing.get_type_hints(cls)
-        kwargs = {k: _tuples(v) if _is_tuple_type(hints[k]) else v for k, v in values.items()}
-        try:
-            return cls(**kwargs)
-        except TypeError as exc:
-            raise ConfigError(f"{cls.__name__}: {exc}") from None
-
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready values (tuples as lists)."""
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
-
-
-def _is_tuple_type(hint: Any) -> bool:
-    if typing.get_origin(hint) in (typing.Union, types.UnionType):
-        return any(_is_tuple_type(arg) for arg in typing.get_args(hint))
-    return typing.get_origin(hint) is tuple
-
-
-def _tuples(value: Any) -> Any:
-    return tuple(value) if isinstance(value, list) else value
-
-
-def _require(ok: bool, name: str, message: str) -> None:
-    if not ok:
-        raise ConfigError(f"policy.{name} {message}")
+        return to_dict(self)
 
 
 def require_positive(config: object, *names: str) -> None:
     """ConfigError unless each named integer field is >= 1."""
     for name in names:
-        value = getattr(config, name)
-        _require(isinstance(value, int) and value >= 1, name, f"must be a positive integer, got {value!r}")
+        check_int(f"policy.{name}", getattr(config, name))
 
 
 def require_dropout(config: object, *names: str) -> None:
     """ConfigError unless each named field is a probability in [0, 1)."""
     for name in names:
         value = getattr(config, name)
-        _require(isinstance(value, int | float) and 0.0 <= value < 1.0, name, f"must be in [0, 1), got {value!r}")
+        check(isinstance(value, int | float) and 0.0 <= value < 1.0, f"policy.{name} must be in [0, 1), got {value!r}")
 
 
 def masked_action_loss(

@@ -10,6 +10,7 @@ import importlib
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, TypeVar
 
+from human2locoman.config import from_dict
 from human2locoman.embodiments import Embodiment
 from human2locoman.errors import ConfigError
 from human2locoman.policy.base import Policy, PolicyConfig
@@ -51,8 +52,11 @@ def policy_classes(name: str) -> tuple[type[PolicyConfig], type[Policy]]:
     return _REGISTRY[name]
 
 
-def make_config(name: str, config: Mapping[str, Any] | PolicyConfig | None = None) -> PolicyConfig:
-    """The policy's config from a mapping (validated) or an instance of its config class."""
+def make_config(
+    name: str, config: Mapping[str, Any] | PolicyConfig | None = None, where: str = "policy"
+) -> PolicyConfig:
+    """The policy's config from a mapping (validated; ``where``: its key, for messages) or an instance of its
+    config class."""
     config_class, _ = policy_classes(name)
     if config is None:
         return config_class()
@@ -60,7 +64,7 @@ def make_config(name: str, config: Mapping[str, Any] | PolicyConfig | None = Non
         if not isinstance(config, config_class):
             raise ConfigError(f"policy '{name}' expects a {config_class.__name__}, got {type(config).__name__}")
         return config
-    return config_class.from_dict(config)
+    return from_dict(config_class, config, where)
 
 
 def build_policy(

@@ -1,8 +1,8 @@
 """The typed training configuration, its strict loading from plain dicts and ``--set`` overrides.
 
-A ``TrainConfig`` is built from a mapping (a preset after ``extends`` is resolved) by :func:`from_dict`,
-which rejects unknown keys by name and lists the valid ones. ``model.config`` and ``data`` are passed
-through to the policy registry and the data loader, which validate them with their own config classes.
+A ``TrainConfig`` is built from a mapping (a preset after ``extends`` is resolved) by :func:`train_config`
+(``human2locoman.config.from_dict``: unknown keys are named with the valid ones). Its ``data`` is the data
+pipeline's ``DataConfig`` and its ``model.config`` the policy's own config class, both validated then.
 """
 
 from __future__ import annotations
@@ -18,46 +18,56 @@ from typing import Any, Literal
 
 import yaml
 
+from human2locoman.config import check_choice, check_int, check_keys, check_number, from_dict, to_dict
+from human2locoman.data.dataset import DataConfig
 from human2locoman.errors import ConfigError
+from human2locoman.policy.base import PolicyConfig
+from human2locoman.policy.registry import make_config, policy_classes
 
 Precision = Literal["auto", "fp32", "bf16"]
 Schedule = Literal["constant", "cosine"]
 Device = Literal["auto", "cpu", "cuda"]
 InitMode = Literal["trunk", "trunk+tokenizer_attention"]
+INJECTED_MODEL_KEYS = ("trunk_dropout", "dropout", "channels_last")
+"""Policy config keys set from the training config's own ``trunk_dropout`` (``dropout`` where a policy has no
+``trunk_dropout``, as HIT: its stack is its trunk) and ``channels_last``."""
 
 
-def _check_choice(where: str, value: object, choices: tuple[str, ...]) -> None:
-    if value not in choices:
-        raise ConfigError(f"{where} must be one of {', '.join(choices)}, got {value!r}")
-
-
-def _check_positive(where: str, value: object, *, allow_zero: bool = False) -> None:
-    ok = isinstance(value, int) and not isinstance(value, bool) and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        raise ConfigError(f"{where} must be a {'non-negative' if allow_zero else 'positive'} integer, got {value!r}")
-
-
-def _check_float(where: str, value: object, low: float, high: float = math.inf) -> None:
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and low <= float(value) <= high
-    if not ok:
-        raise ConfigError(f"{where} must be a number in [{low}, {high}], got {value!r}")
-
-
-@dataclass
+@dataclass(frozen=True)
 class ModelConfig:
-    """Which policy to build (a name of ``policy.registry``) and its keyword configuration."""
+    """Which policy to build (a name of ``policy.registry``) and its config, of that policy's config class.
+
+    Built from a mapping by :meth:`from_dict`, which validates ``config`` with the policy's own class. The keys the
+    training config owns (:data:`INJECTED_MODEL_KEYS`) are set by :class:`TrainConfig` and left out of
+    :meth:`to_dict`.
+    """
 
     name: str = "mxt"
-    config: dict[str, Any] = field(default_factory=dict)
+    config: PolicyConfig = field(default_factory=lambda: make_config("mxt"))
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise ConfigError(f"model.name must be a policy name, got {self.name!r}")
-        if not isinstance(self.config, dict):
-            raise ConfigError(f"model.config must be a mapping, got {type(self.config).__name__}")
+        make_config(self.name, self.config)  # ConfigError: an unknown policy or a config of another one
+
+    @classmethod
+    def from_dict(cls, raw: object, where: str = "model") -> ModelConfig:
+        raw = check_keys(cls, raw, where)
+        name = raw.get("name", cls.name)
+        if not isinstance(name, str) or not name:
+            raise ConfigError(f"{where}.name must be a policy name, got {name!r}")
+        values = raw.get("config", {})
+        for key in INJECTED_MODEL_KEYS:
+            if isinstance(values, Mapping) and key in values:
+                top = "channels_last" if key == "channels_last" else "trunk_dropout"
+                raise ConfigError(f"{where}.config.{key}: set the top-level '{top}' instead")
+        config_class, _ = policy_classes(name)
+        return cls(name, from_dict(config_class, values, f"{where}.config"))
+
+    def to_dict(self) -> dict[str, Any]:
+        values = {k: v for k, v in self.config.to_dict().items() if k not in INJECTED_MODEL_KEYS}
+        return {"name": self.name, "config": values}
 
 
-@dataclass
+@dataclass(frozen=True)
 class OptimizerConfig:
     """AdamW; ``grad_clip`` is a max global gradient norm (None = off).
 
@@ -83,19 +93,19 @@ class OptimizerConfig:
         return self.lr * 0.5 * (1.0 + math.cos(math.pi * progress))
 
     def __post_init__(self) -> None:
-        _check_choice("optimizer.schedule", self.schedule, typing.get_args(Schedule))
-        _check_positive("optimizer.warmup_steps", self.warmup_steps, allow_zero=True)
-        _check_float("optimizer.lr", self.lr, 0.0)
+        check_choice("optimizer.schedule", self.schedule, typing.get_args(Schedule))
+        check_int("optimizer.warmup_steps", self.warmup_steps, allow_zero=True)
+        check_number("optimizer.lr", self.lr, 0.0)
         if self.lr <= 0:
             raise ConfigError(f"optimizer.lr must be positive, got {self.lr!r}")
-        _check_float("optimizer.weight_decay", self.weight_decay, 0.0)
+        check_number("optimizer.weight_decay", self.weight_decay, 0.0)
         if self.grad_clip is not None:
-            _check_float("optimizer.grad_clip", self.grad_clip, 0.0)
+            check_number("optimizer.grad_clip", self.grad_clip, 0.0)
             if self.grad_clip <= 0:
                 raise ConfigError(f"optimizer.grad_clip must be positive or null, got {self.grad_clip!r}")
 
 
-@dataclass
+@dataclass(frozen=True)
 class InitConfig:
     """Weights a finetuning run starts from.
 
@@ -113,11 +123,11 @@ class InitConfig:
     def __post_init__(self) -> None:
         if self.checkpoint is not None and not isinstance(self.checkpoint, str):
             raise ConfigError(f"init.checkpoint must be a path or null, got {self.checkpoint!r}")
-        _check_choice("init.mode", self.mode, typing.get_args(InitMode))
-        _check_positive("init.freeze_trunk_steps", self.freeze_trunk_steps, allow_zero=True)
+        check_choice("init.mode", self.mode, typing.get_args(InitMode))
+        check_int("init.freeze_trunk_steps", self.freeze_trunk_steps, allow_zero=True)
 
 
-@dataclass
+@dataclass(frozen=True)
 class TrainConfig:
     """Everything a training run needs, besides the data directories.
 
@@ -139,7 +149,7 @@ class TrainConfig:
     """
 
     model: ModelConfig = field(default_factory=ModelConfig)
-    data: dict[str, Any] = field(default_factory=dict)
+    data: DataConfig = field(default_factory=DataConfig)
     optimizer: OptimizerConfig = field(default_factory=OptimizerConfig)
     init: InitConfig = field(default_factory=InitConfig)
     embodiments: list[str] | None = None
@@ -162,8 +172,6 @@ class TrainConfig:
     description: str = ""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.data, dict):
-            raise ConfigError(f"data must be a mapping, got {type(self.data).__name__}")
         if self.embodiments is not None and (
             not isinstance(self.embodiments, list | tuple)
             or not self.embodiments
@@ -171,28 +179,34 @@ class TrainConfig:
         ):
             raise ConfigError(f"embodiments must be a non-empty list of names or null, got {self.embodiments!r}")
         if self.embodiments is not None:
-            self.embodiments = list(self.embodiments)
-        _check_float("trunk_dropout", self.trunk_dropout, 0.0, 1.0)
+            object.__setattr__(self, "embodiments", list(self.embodiments))  # frozen: YAML's lists, also from tuples
+        check_number("trunk_dropout", self.trunk_dropout, 0.0, 1.0)
         for name in ("batch_size", "steps", "eval_every", "eval_batches", "checkpoint_every", "log_every"):
-            _check_positive(name, getattr(self, name))
-        _check_positive("num_workers", self.num_workers, allow_zero=True)
+            check_int(name, getattr(self, name))
+        check_int("num_workers", self.num_workers, allow_zero=True)
         if self.replan_every is not None:
-            _check_positive("replan_every", self.replan_every)
+            check_int("replan_every", self.replan_every)
         if self.ema_decay is not None:
-            _check_float("ema_decay", self.ema_decay, 0.0, 1.0)
+            check_number("ema_decay", self.ema_decay, 0.0, 1.0)
             if not 0.0 < self.ema_decay < 1.0:
                 raise ConfigError(f"ema_decay must be in (0, 1) or null, got {self.ema_decay!r}")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise ConfigError(f"seed must be an integer, got {self.seed!r}")
-        _check_choice("precision", self.precision, typing.get_args(Precision))
-        _check_choice("device", self.device, typing.get_args(Device))
+        check_choice("precision", self.precision, typing.get_args(Precision))
+        check_choice("device", self.device, typing.get_args(Device))
         for name in ("channels_last", "cotrain", "keep_checkpoints"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} must be true or false, got {getattr(self, name)!r}")
+        policy = self.model.config
+        known = {f.name for f in dataclasses.fields(policy)}
+        dropout_key = "trunk_dropout" if "trunk_dropout" in known else "dropout"
+        owned: dict[str, Any] = {dropout_key: self.trunk_dropout, "channels_last": self.channels_last}
+        policy = dataclasses.replace(policy, **{k: v for k, v in owned.items() if k in known})
+        object.__setattr__(self, "model", dataclasses.replace(self.model, config=policy))  # frozen: resolved once
 
     def to_dict(self) -> dict[str, Any]:
-        """A plain, JSON/YAML-ready mapping; ``from_dict(cfg.to_dict()) == cfg``."""
-        return dataclasses.asdict(self)
+        """A plain, JSON/YAML-ready mapping; ``train_config(cfg.to_dict()) == cfg``."""
+        return to_dict(self)
 
 
 def config_changes(old: Mapping[str, Any], new: Mapping[str, Any], where: str = "") -> list[tuple[str, Any, Any]]:
@@ -208,32 +222,9 @@ def config_changes(old: Mapping[str, Any], new: Mapping[str, Any], where: str = 
     return changes
 
 
-def from_dict(cls: type[Any], raw: Mapping[str, Any], where: str = "") -> Any:
-    """Build dataclass ``cls`` from ``raw``, recursing into nested dataclass fields.
-
-    Raises ConfigError naming an unknown key (with its dotted path) and listing the valid ones.
-    """
-    if not isinstance(raw, Mapping):
-        raise ConfigError(f"{where or 'config'} must be a mapping, got {type(raw).__name__}")
-    hints = typing.get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls)]
-    kwargs: dict[str, Any] = {}
-    for key, value in raw.items():
-        path = f"{where}.{key}" if where else str(key)
-        if key not in names:
-            raise ConfigError(
-                f"unknown config key '{path}' (valid keys{' of ' + where if where else ''}: {', '.join(names)})"
-            )
-        hint = hints[key]
-        nested = isinstance(hint, type) and dataclasses.is_dataclass(hint)
-        kwargs[key] = from_dict(hint, value, path) if nested else copy.deepcopy(value)
-    return cls(**kwargs)
-
-
 def train_config(raw: Mapping[str, Any]) -> TrainConfig:
-    """``TrainConfig`` from a plain mapping (strict; see :func:`from_dict`)."""
-    config: TrainConfig = from_dict(TrainConfig, raw)
-    return config
+    """``TrainConfig`` from a plain mapping (strict: ``human2locoman.config.from_dict``)."""
+    return from_dict(TrainConfig, raw)
 
 
 class YamlLoader(yaml.SafeLoader):

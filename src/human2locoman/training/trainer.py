@@ -9,7 +9,6 @@ curve of an uninterrupted one.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import logging
 import math
@@ -26,7 +25,7 @@ import torch
 from torch import Tensor, nn
 from torch.utils.data import DataLoader, Sampler
 
-from human2locoman.data.dataset import DataConfig, EpisodeDataset, SampleKey
+from human2locoman.data.dataset import EpisodeDataset, SampleKey
 from human2locoman.data.episode import EpisodeFile, list_episodes
 from human2locoman.data.loader import Loaders, build_loaders
 from human2locoman.data.sampler import EmbodimentBatchSampler
@@ -34,10 +33,10 @@ from human2locoman.embodiments import Registry, default_registry
 from human2locoman.errors import ConfigError, DataError, UserError
 from human2locoman.policy.base import Policy
 from human2locoman.policy.pretrained import load_weights
-from human2locoman.policy.registry import build_policy, make_config, policy_classes
+from human2locoman.policy.registry import build_policy
 from human2locoman.training import checkpoint as ckpt
 from human2locoman.training import distributed as dist_utils
-from human2locoman.training.config import TrainConfig, config_changes, from_dict, train_config
+from human2locoman.training.config import TrainConfig, config_changes, train_config
 from human2locoman.training.ema import EmaWeights
 from human2locoman.training.logging import RunLogger
 from human2locoman.training.optim import adamw
@@ -48,9 +47,6 @@ log = logging.getLogger(__name__)
 CHECKPOINT_DIR = "checkpoints"
 LAST = "last"
 BEST = "best"
-INJECTED_MODEL_KEYS = ("trunk_dropout", "dropout", "channels_last")
-"""Policy config keys the trainer sets from its own ``trunk_dropout`` (``dropout`` where a policy has no
-``trunk_dropout``, as HIT) and ``channels_last``."""
 RESUMABLE_KEYS = (
     "steps", "eval_every", "eval_batches", "checkpoint_every", "keep_checkpoints", "log_every", "num_workers",
     "description", "init", "data.cache", "data.cache_dir", "replan_every",
@@ -196,23 +192,6 @@ def _embodiments_in(dirs: Sequence[Path], registry: Registry) -> list[str]:
     return sorted(found)
 
 
-def policy_config(config: TrainConfig) -> dict[str, Any]:
-    """``model.config`` with the trainer-owned keys (trunk dropout, channels_last) set."""
-    values = dict(config.model.config)
-    for key in INJECTED_MODEL_KEYS:
-        if key in values:
-            top = "channels_last" if key == "channels_last" else "trunk_dropout"
-            raise ConfigError(f"model.config.{key}: set the top-level '{top}' instead")
-    config_class, _ = policy_classes(config.model.name)
-    known = {f.name for f in dataclasses.fields(config_class)}
-    dropout_key = "trunk_dropout" if "trunk_dropout" in known else "dropout"  # HIT: the stack is its trunk
-    if dropout_key in known:
-        values[dropout_key] = config.trunk_dropout
-    if "channels_last" in known:
-        values["channels_last"] = config.channels_last
-    return values
-
-
 def _to_device(batch: Mapping[str, Mapping[str, Tensor]], device: torch.device) -> Batch:
     return {emb: {k: v.to(device, non_blocking=True) for k, v in sample.items()} for emb, sample in batch.items()}
 
@@ -253,9 +232,7 @@ class Trainer:
         self.context = dist_utils.env_context()
         self.device = resolve_device(config.device, self.context.local_rank)
         self.precision: Precision = resolve_precision(config.precision, self.device)
-        self.data_config: DataConfig = from_dict(DataConfig, config.data, "data")
         self.ema: EmaWeights | None = None
-        make_config(config.model.name, policy_config(config))  # a bad model option fails before data loads
 
     # ------------------------------------------------------------------------------------------ setup
 
@@ -270,7 +247,7 @@ class Trainer:
         embodiments = select_embodiments(c.embodiments, self.data_dirs, self.registry)
         return build_loaders(
             self.data_dirs,
-            self.data_config,
+            self.config.data,
             c.batch_size,
             c.num_workers,
             c.seed,
@@ -283,10 +260,10 @@ class Trainer:
         _seed_everything(self.config.seed)  # identical initial weights on every rank
         return build_policy(
             self.config.model.name,
-            policy_config(self.config),
+            self.config.model.config,
             embodiments=[self.registry[name] for name in loaders.embodiments],
-            image_sizes=self.data_config.image_sizes,
-            chunk_size=self.data_config.chunk_size,
+            image_sizes=self.config.data.image_sizes,
+            chunk_size=self.config.data.chunk_size,
         )
 
     def _train_iterator(self, loaders: Loaders, start_step: int) -> Iterator[Batch]:
@@ -326,8 +303,8 @@ class Trainer:
             train_config=self.config.to_dict(),
             embodiments=ckpt.embodiment_specs([self.registry[n] for n in loaders.embodiments]),
             statistics=loaders.statistics.to_dict(),
-            image_sizes={view: list(size) for view, size in self.data_config.image_sizes.items()},
-            chunk_size=self.data_config.chunk_size,
+            image_sizes={view: list(size) for view, size in self.config.data.image_sizes.items()},
+            chunk_size=self.config.data.chunk_size,
             step=step,
             seed=self.config.seed,
             best_val_loss=best,
