@@ -23,7 +23,6 @@ from human2locoman.embodiments import default_registry
 from human2locoman.policy.registry import build_policy
 from human2locoman.training.optim import adamw
 from human2locoman.training.presets import load_preset
-from human2locoman.training.trainer import policy_config
 
 EMBODIMENT = "locoman_unimanual_right"
 SCALES = {
@@ -39,10 +38,9 @@ def step_timer(preset: str, overrides: list[str]) -> tuple[Callable[[], float], 
     """A function that runs one training step and returns its seconds; the batch size; the parameter count."""
     config = load_preset(preset, [*overrides, "batch_size=32"])
     embodiment = default_registry()[EMBODIMENT]
-    sizes = {view: tuple(size) for view, size in config.data["image_sizes"].items()}
-    chunk = int(config.data["chunk_size"])
+    sizes, chunk = config.data.image_sizes, config.data.chunk_size
     policy = build_policy(
-        config.model.name, policy_config(config), embodiments=[embodiment], image_sizes=sizes, chunk_size=chunk
+        config.model.name, config.model.config, embodiments=[embodiment], image_sizes=sizes, chunk_size=chunk
     )
     batch_size = config.batch_size
     generator = torch.Generator().manual_seed(0)

@@ -31,7 +31,6 @@ from human2locoman.policy.inference import InferencePolicy
 from human2locoman.policy.registry import build_policy
 from human2locoman.teleop.robots import KinematicRobot
 from human2locoman.training.presets import load_preset
-from human2locoman.training.trainer import policy_config
 
 EMBODIMENT = "locoman_unimanual_right"
 PRESET = "mxt-scratch-quick"
@@ -64,12 +63,11 @@ def quick_inference(threads: int) -> InferencePolicy:
 
 def quick_mxt() -> tuple[InferencePolicy, int]:
     config = load_preset(PRESET)
-    sizes = {view: (int(h), int(w)) for view, (h, w) in config.data["image_sizes"].items()}
-    chunk = int(config.data["chunk_size"])
+    sizes, chunk = config.data.image_sizes, config.data.chunk_size
     torch.manual_seed(0)
     policy = build_policy(
         config.model.name,
-        policy_config(config),
+        config.model.config,
         embodiments=[default_registry()[EMBODIMENT]],
         image_sizes=sizes,
         chunk_size=chunk,
