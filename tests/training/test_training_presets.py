@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import functools
 import json
+import shutil
+from pathlib import Path
 
 import pytest
 
 from human2locoman.data.dataset import DataConfig
 from human2locoman.errors import ConfigError
 from human2locoman.policy.hit.config import HITConfig
+from human2locoman.training import presets
 from human2locoman.training.config import apply_overrides, load_yaml, train_config
-from human2locoman.training.presets import deep_merge, list_presets, load_preset, resolve
+from human2locoman.training.presets import deep_merge, describe, generated, list_presets, load_preset, resolve
 
 # Paper Table GlobalTrain: (batch size, training steps, chunk size) per task.
 PAPER_TASKS = {
@@ -127,3 +131,30 @@ def test_data_and_policy_configs_are_typed_and_resolved_when_the_preset_loads() 
 
 def test_yaml_reads_exponent_floats() -> None:
     assert load_yaml("lr: 1e-4\nn: 3") == {"lr": pytest.approx(1e-4), "n": 3}
+
+
+def test_model_x_family_presets_are_generated_from_their_parts() -> None:
+    grid = generated()
+    assert list_presets() == sorted(grid)  # every listed preset is generated: none is committed by hand
+    assert len(grid) == len(VARIANTS) * (len(PAPER_TASKS) + 2)  # each model: the tasks, quick, smoke
+    for name, spec in grid.items():
+        parts = [resolve(part) for part in spec["extends"]]
+        assert spec["extends"][0] == "_base" and spec["extends"][1].startswith("_stage_"), name
+        expected = functools.reduce(deep_merge, parts, {})
+        own = {k: v for k, v in spec.items() if k != "extends"}
+        assert resolve(name) == deep_merge(expected, own), name
+        assert describe(name) == spec["description"] and spec["description"], name
+    assert grid["mxt-pretrain-scooping"]["trunk_dropout"] == 0.5
+    assert grid["mxt_agg-quick"]["extends"][-1] == "_quick_mxt"
+
+
+def test_a_preset_file_of_ones_own_extends_the_generated_ones(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    folder = tmp_path / "presets"
+    shutil.copytree(Path(str(presets._folder())), folder)
+    (folder / "my-run.yaml").write_text("extends: [mxt-scratch-smoke]\nsteps: 3\ndata: {chunk_size: 5}\n")
+    (folder / "hit-smoke.yaml").write_text("extends: [mxt-scratch-smoke]\ndescription: mine\n")
+    monkeypatch.setattr(presets, "_folder", lambda: folder)
+    assert "my-run" in list_presets() and list_presets().count("hit-smoke") == 1
+    config = load_preset("my-run", ["batch_size=2"])
+    assert (config.steps, config.data.chunk_size, config.batch_size, config.model.name) == (3, 5, 2, "mxt")
+    assert describe("hit-smoke") == "mine" and load_preset("hit-smoke").model.name == "mxt"  # a file wins

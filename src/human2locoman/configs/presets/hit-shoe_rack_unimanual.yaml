@@ -1,2 +1,0 @@
-extends: [_base, _stage_scratch, _task_shoe_rack_unimanual, _model_hit]
-description: "HIT baseline on LocoMan data (Shoe Rack Organization, unimanual)"

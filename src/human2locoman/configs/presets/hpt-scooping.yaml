@@ -1,2 +1,0 @@
-extends: [_base, _stage_scratch, _task_scooping, _model_hpt]
-description: "HPT baseline on LocoMan data (Scooping, unimanual)"

@@ -1,2 +1,0 @@
-extends: [_base, _stage_pretrain, _quick, _model_mxt, _quick_mxt]
-description: "MXT, pretrain stage, CPU scale (small CNN, 2 + 2 trunk): minutes on a 2-core CPU"

@@ -1,2 +1,0 @@
-extends: [_base, _stage_scratch, _quick, _model_mxt, _quick_mxt]
-description: "MXT, scratch stage, CPU scale (small CNN, 2 + 2 trunk): minutes on a 2-core CPU"
