@@ -37,9 +37,14 @@ def check_int(where: str, value: object, *, allow_zero: bool = False) -> None:
     check(ok, f"{where} must be a {'non-negative' if allow_zero else 'positive'} integer, got {value!r}")
 
 
+def is_number(value: object) -> bool:
+    """An int or float, not a boolean."""
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
 def check_number(where: str, value: object, low: float, high: float = math.inf) -> None:
     """A number in ``[low, high]``."""
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and low <= float(value) <= high
+    ok = is_number(value) and low <= float(typing.cast(float, value)) <= high
     check(ok, f"{where} must be a number in [{low}, {high}], got {value!r}")
 
 

@@ -240,6 +240,8 @@ def test_config_validation() -> None:
         {"random_crop": 1.2},
         {"dataset_weights": (1.0, -1.0)},
         {"std_floor": 0.0},
+        {"val_fraction": "x"},
+        {"std_floor": "x"},
     ):
         with pytest.raises(ConfigError):
             DataConfig(**bad)

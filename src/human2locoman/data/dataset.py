@@ -26,7 +26,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from human2locoman.config import check
+from human2locoman.config import check, is_number
 from human2locoman.data import representation, schema
 from human2locoman.data.episode import EpisodeFile
 from human2locoman.data.statistics import DEFAULT_STD_FLOOR, Statistics
@@ -96,7 +96,10 @@ class DataConfig:
                 f"data.image_sizes.{view} must be (height, width) positive integers, got {size!r}",
             )
             sizes[view] = (int(size[0]), int(size[1]))
-        check(0.0 <= self.val_fraction < 1.0, f"data.val_fraction must be in [0, 1), got {self.val_fraction}")
+        check(
+            is_number(self.val_fraction) and 0.0 <= self.val_fraction < 1.0,
+            f"data.val_fraction must be in [0, 1), got {self.val_fraction!r}",
+        )
         check(self.cache in ("auto", "off"), f"data.cache must be 'auto' or 'off', got {self.cache!r}")
         weights = self.dataset_weights
         if weights is not None:
@@ -105,7 +108,10 @@ class DataConfig:
                 all(np.isfinite(w) and w > 0 for w in weights),
                 f"data.dataset_weights must be positive numbers, got {list(weights)}",
             )
-        check(self.std_floor > 0.0, f"data.std_floor must be positive, got {self.std_floor}")
+        check(
+            is_number(self.std_floor) and self.std_floor > 0.0,
+            f"data.std_floor must be positive, got {self.std_floor!r}",
+        )
         normalised = {
             "image_sizes": sizes,
             "cache_dir": None if self.cache_dir is None else Path(self.cache_dir),
