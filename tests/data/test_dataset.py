@@ -240,6 +240,8 @@ def test_config_validation() -> None:
         {"random_crop": 1.2},
         {"dataset_weights": (1.0, -1.0)},
         {"std_floor": 0.0},
+        {"val_fraction": "x"},
+        {"std_floor": "x"},
     ):
         with pytest.raises(ConfigError):
             DataConfig(**bad)
@@ -306,5 +308,5 @@ def test_hit_presets_ask_for_future_images() -> None:
     from human2locoman.training.config import train_config
     from human2locoman.training.presets import resolve
 
-    assert DataConfig(**train_config(resolve("hit-toy_collection")).data).future_images
-    assert not DataConfig(**train_config(resolve("mxt-scratch-toy_collection")).data).future_images
+    assert train_config(resolve("hit-toy_collection")).data.future_images
+    assert not train_config(resolve("mxt-scratch-toy_collection")).data.future_images

@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+import functools
+import json
+import shutil
+from pathlib import Path
+
 import pytest
 
+from human2locoman.data.dataset import DataConfig
 from human2locoman.errors import ConfigError
+from human2locoman.policy.hit.config import HITConfig
+from human2locoman.training import presets
 from human2locoman.training.config import apply_overrides, load_yaml, train_config
-from human2locoman.training.presets import deep_merge, list_presets, load_preset, resolve
+from human2locoman.training.presets import deep_merge, describe, generated, list_presets, load_preset, resolve
 
 # Paper Table GlobalTrain: (batch size, training steps, chunk size) per task.
 PAPER_TASKS = {
@@ -36,7 +44,7 @@ def test_preset_matches_paper_table(task: str, variant: str) -> None:
     model, lr, dropout, embodiments = VARIANTS[variant]
     if variant == "mxt-pretrain" and task == "scooping":
         dropout = 0.5
-    assert (config.batch_size, config.steps, config.data["chunk_size"]) == (batch, steps, chunk)
+    assert (config.batch_size, config.steps, config.data.chunk_size) == (batch, steps, chunk)
     assert config.model.name == model
     assert config.optimizer.lr == pytest.approx(lr)
     assert config.optimizer.weight_decay == pytest.approx(1e-4)
@@ -62,7 +70,7 @@ def test_set_overrides_are_yaml_scalars() -> None:
     assert config.steps == 7
     assert config.channels_last is True
     assert config.embodiments == ["locoman_bimanual"]
-    assert config.data["chunk_size"] == 5
+    assert config.data.chunk_size == 5
 
 
 @pytest.mark.parametrize(
@@ -106,9 +114,47 @@ def test_extends_merges_in_order_and_round_trips() -> None:
     raw = resolve("mxt-pretrain-scooping")
     assert "extends" not in raw
     assert deep_merge({"a": {"b": 1, "c": 2}}, {"a": {"c": 3}}) == {"a": {"b": 1, "c": 3}}
-    config = train_config(raw)
-    assert train_config(config.to_dict()) == config
+    for name in list_presets():  # the preset's own keys (as older checkpoints hold them) or every key, as JSON
+        config = train_config(resolve(name))
+        assert train_config(json.loads(json.dumps(config.to_dict()))) == config, name
+
+
+def test_data_and_policy_configs_are_typed_and_resolved_when_the_preset_loads() -> None:
+    config = load_preset("hit-smoke", ["trunk_dropout=0.3", "data.relative_actions=[eef]"])
+    assert isinstance(config.data, DataConfig) and config.data.relative_actions == ("eef",)
+    assert isinstance(config.model.config, HITConfig) and config.model.config.dropout == pytest.approx(0.3)
+    with pytest.raises(ConfigError, match=r"unknown config key 'model\.config\.hiden_dim'"):
+        load_preset("mxt-scratch-smoke", ["model.config.hiden_dim=3"])
+    with pytest.raises(ConfigError, match=r"data\.chunk_size must be a positive integer"):
+        load_preset("mxt-scratch-smoke", ["data.chunk_size=0"])
 
 
 def test_yaml_reads_exponent_floats() -> None:
     assert load_yaml("lr: 1e-4\nn: 3") == {"lr": pytest.approx(1e-4), "n": 3}
+
+
+def test_model_x_family_presets_are_generated_from_their_parts() -> None:
+    grid = generated()
+    assert list_presets() == sorted(grid)  # every listed preset is generated: none is committed by hand
+    assert len(grid) == len(VARIANTS) * (len(PAPER_TASKS) + 2)  # each model: the tasks, quick, smoke
+    for name, spec in grid.items():
+        parts = [resolve(part) for part in spec["extends"]]
+        assert spec["extends"][0] == "_base" and spec["extends"][1].startswith("_stage_"), name
+        expected = functools.reduce(deep_merge, parts, {})
+        own = {k: v for k, v in spec.items() if k != "extends"}
+        assert resolve(name) == deep_merge(expected, own), name
+        assert describe(name) == spec["description"] and spec["description"], name
+    assert grid["mxt-pretrain-scooping"]["trunk_dropout"] == 0.5
+    assert grid["mxt_agg-quick"]["extends"][-1] == "_quick_mxt"
+
+
+def test_a_preset_file_of_ones_own_extends_the_generated_ones(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    folder = tmp_path / "presets"
+    shutil.copytree(Path(str(presets._folder())), folder)
+    (folder / "my-run.yaml").write_text("extends: [mxt-scratch-smoke]\nsteps: 3\ndata: {chunk_size: 5}\n")
+    (folder / "hit-smoke.yaml").write_text("extends: [mxt-scratch-smoke]\ndescription: mine\n")
+    monkeypatch.setattr(presets, "_folder", lambda: folder)
+    assert "my-run" in list_presets() and list_presets().count("hit-smoke") == 1
+    config = load_preset("my-run", ["batch_size=2"])
+    assert (config.steps, config.data.chunk_size, config.batch_size, config.model.name) == (3, 5, 2, "mxt")
+    assert describe("hit-smoke") == "mine" and load_preset("hit-smoke").model.name == "mxt"  # a file wins
