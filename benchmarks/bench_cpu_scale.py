@@ -49,7 +49,7 @@ def step_timer(preset: str, overrides: list[str]) -> tuple[Callable[[], float], 
     generator = torch.Generator().manual_seed(0)
     sample: dict[str, torch.Tensor] = {f"obs.{v}": torch.randn(batch_size, 3, *sizes[v], generator=generator)
                                        for v in embodiment.images}  # fmt: skip
-    if config.data.get("future_images"):
+    if config.data.future_images:
         for v in embodiment.images:
             sample[f"future.{v}"] = torch.randn(batch_size, 3, *sizes[v], generator=generator)
     for name, dim in policy.learning_dims("proprio").items():
