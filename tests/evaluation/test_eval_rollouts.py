@@ -18,9 +18,16 @@ import yaml
 from human2locoman.data.synthetic import write_dataset
 from human2locoman.errors import ConfigError, DataError
 from human2locoman.evaluation.cli import register
-from human2locoman.evaluation.evaluate import EvalConfig, EvalResult, evaluate, validation_loss
+from human2locoman.evaluation.evaluate import (
+    EvalConfig,
+    EvalResult,
+    evaluate,
+    film_first_success,
+    plan_jobs,
+    validation_loss,
+)
 from human2locoman.evaluation.report import write_report
-from human2locoman.evaluation.rollout import RolloutConfig
+from human2locoman.evaluation.rollout import RolloutConfig, RolloutRecord
 from human2locoman.training.presets import load_preset
 from human2locoman.training.trainer import Trainer
 
@@ -174,3 +181,29 @@ def test_a_task_config_without_the_ood_objects_fails_before_any_rollout(
     with pytest.raises(ConfigError, match="unknown object set 'ood'"):
         h2l_eval("--checkpoint", str(trained["checkpoint"]), "--task-config", str(path), "--out", str(tmp_path / "o"))
     assert not (tmp_path / "o").exists()
+
+
+def test_a_success_is_filmed_where_the_filmed_rollouts_all_failed(tmp_path: Path) -> None:
+    checkpoints = {name: tmp_path / name for name in "abc"}
+    config = EvalConfig(checkpoints, tmp_path / "eval", rollouts=3, ood_rollouts=1, videos=1)
+    jobs = plan_jobs(config)
+    outcomes = {"a": [False, True, True, True], "b": [True, True, False, False], "c": [False, False, False, True]}
+    records = [
+        RolloutRecord(job.label, job.split, job.index, job.seed, ("grasp",), (3 if won else None,), 9, "",
+                      job.video.name if job.video else None)
+        for job in jobs
+        for won in [outcomes[job.label][job.index + (3 if job.split == "ood" else 0)]]
+    ]  # fmt: skip
+    asked = []
+
+    def run(again: list, rollout: RolloutConfig) -> list[RolloutRecord]:
+        asked.extend(again)
+        return [RolloutRecord(j.label, j.split, j.index, j.seed, ("grasp",), (3,), 9, "", j.video.name) for j in again]
+
+    filmed = film_first_success(config, jobs, records, run)
+    assert [(j.label, j.split, j.index) for j in asked] == [("a", "id", 1)]
+    assert asked[0].video == tmp_path / "eval" / "videos" / "a_id_1.mp4" and asked[0].seed == jobs[1].seed
+    assert filmed[1].video == "a_id_1.mp4" and filmed[1].success
+    assert [r for i, r in enumerate(filmed) if i != 1] == [r for i, r in enumerate(records) if i != 1]
+    assert film_first_success(EvalConfig(config.checkpoints, config.out, videos=0), jobs, records, run) == records
+    assert len(asked) == 1

@@ -17,9 +17,9 @@ import multiprocessing as mp
 import os
 import re
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -47,7 +47,8 @@ class RolloutError(UserError):
 class EvalConfig:
     """An evaluation: ``checkpoints`` (label -> directory) under ``rollout``; ``rollouts`` in-distribution
     and ``ood_rollouts`` out-of-distribution rollouts each; ``videos``: the first N in-distribution rollouts
-    of every checkpoint are filmed into ``out/videos``; ``rerun``: each filmed rollout also as a Rerun
+    of every checkpoint are filmed into ``out/videos``, and where none of them succeeded, its first successful
+    in-distribution rollout too (:func:`film_first_success`); ``rerun``: each filmed rollout also as a Rerun
     recording beside its video (``.rrd``)."""
 
     checkpoints: Mapping[str, Path]
@@ -207,6 +208,32 @@ def run_rollouts(
     return [r for r in records if r is not None]
 
 
+def film_first_success(
+    config: EvalConfig,
+    jobs: Sequence[RolloutJob],
+    records: Sequence[RolloutRecord],
+    run: Callable[[Sequence[RolloutJob], RolloutConfig], list[RolloutRecord]] = run_rollouts,
+) -> list[RolloutRecord]:
+    """``records`` (of ``jobs``, in job order) where, with videos asked for, each checkpoint none of whose
+    filmed rollouts succeeded has its first successful in-distribution rollout run again with a camera
+    (``run``, in this process: a seed gives the same rollout in a worker or here), so that a report shows a
+    success; that rollout's record is the filmed run's."""
+    out = list(records)
+    if config.videos == 0:
+        return out
+    for label in config.checkpoints:
+        own = [i for i, r in enumerate(out) if r.label == label and r.split == "id"]
+        if any(out[i].success and out[i].video for i in own):
+            continue
+        first = next((i for i in own if out[i].success), None)
+        if first is None:
+            continue
+        video = config.out / VIDEO_DIR / video_name(label, "id", out[first].index)
+        job = replace(jobs[first], video=video, rerun=video.with_suffix(".rrd") if config.rerun else None)
+        out[first] = run([job], config.rollout)[0]
+    return out
+
+
 def validation_loss(path: Path, data_dir: Path, mode: str) -> float:
     """Sample-weighted mean training loss of checkpoint ``path`` over every frame of ``data_dir``'s episodes
     of the checkpoint's embodiments, with the checkpoint's statistics, chunk size and image sizes."""
@@ -254,7 +281,7 @@ def evaluate(config: EvalConfig) -> EvalResult:
     LOG.info("eval: %d checkpoint(s) x (%d in-distribution + %d out-of-distribution) rollouts of %s %s, %d worker(s)",
              len(metas), config.rollouts, config.ood_rollouts, c.task, c.mode, config.workers)  # fmt: skip
     start = time.perf_counter()
-    records = run_rollouts(jobs, c, config.workers, config.progress)
+    records = film_first_success(config, jobs, run_rollouts(jobs, c, config.workers, config.progress))
     seconds = time.perf_counter() - start
     results = []
     for label, path in config.checkpoints.items():
