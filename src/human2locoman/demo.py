@@ -1,10 +1,9 @@
 """``h2l demo``: the smallest complete loop on the bundled simulation, end to end.
 
-A tiny experiment (``experiment.plan`` presets ``demo``, and ``demo-smoke`` for the tests): scripted robot
-demonstrations of unimanual toy collection (with DART noise), MXT trained on them at the CPU scale, rollouts
-on in- and out-of-distribution toys with a video, and the report (``experiment.report``). Human
-pretraining is left to ``h2l experiment``: its 100 demonstrations and 2,000 pretraining steps do not fit the
-demo's 15 minutes (docs/cpu-recipe.md). A rerun into the same folder skips finished stages.
+A tiny experiment (``experiment.plan`` presets ``demo``, and ``demo-smoke`` for the tests): scripted human and
+robot demonstrations of unimanual toy collection (the robot's with DART noise), MXT pretrained on the human ones
+and finetuned on the robot ones at the CPU scale (docs/cpu-recipe.md), rollouts on in- and out-of-distribution
+toys with a video, and the report (``experiment.report``). A rerun into the same folder skips finished stages.
 """
 
 from __future__ import annotations

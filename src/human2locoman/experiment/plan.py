@@ -159,13 +159,13 @@ PLANS = {
         max_steps=12, videos=1, select_rollouts=1,
     ),
     "demo": ExperimentPlan(
-        "demo", human_episodes=60, robot_sets=(40,), training="quick", methods=(Method("mxt"),), train_steps=2000,
-        rollouts=8, ood_rollouts=4, max_steps=360, videos=1, workers=2, lr_scale=6.0, robot_action_noise=0.01,
-        select_rollouts=8,
+        "demo", human_episodes=40, robot_sets=(40,), training="quick", methods=(Method("mxt", pretrained=True),),
+        train_steps=2000, pretrain_steps=500, rollouts=8, ood_rollouts=4, max_steps=360, videos=1, workers=2,
+        lr_scale=6.0, robot_action_noise=0.01, select_rollouts=8,
     ),
     "demo-smoke": ExperimentPlan(
-        "demo-smoke", human_episodes=2, robot_sets=(2,), training="smoke", methods=(Method("mxt"),), train_steps=2,
-        rollouts=1, ood_rollouts=1, max_steps=12, videos=1, select_rollouts=1,
+        "demo-smoke", human_episodes=2, robot_sets=(2,), training="smoke", methods=(Method("mxt", pretrained=True),),
+        train_steps=2, pretrain_steps=2, rollouts=1, ood_rollouts=1, max_steps=12, videos=1, select_rollouts=1,
     ),
     "quick": ExperimentPlan(
         "quick", human_episodes=100, robot_sets=(20, 40), training="quick", train_steps=2000, rollouts=24,
