@@ -26,6 +26,7 @@ from human2locoman.contract import MODES
 from human2locoman.errors import ConfigError
 
 if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
     from human2locoman.tasks.base import TaskResult
 
 SPLITS = {"id": "robot", "ood": "ood"}
@@ -206,7 +207,7 @@ class RolloutSession:
 
 def closed_loop(
     task: Any,
-    env: Any,
+    env: H2LEnv,
     policy: Any,
     embodiment: Any,
     seed: int,

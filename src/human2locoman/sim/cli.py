@@ -15,7 +15,7 @@ import os
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -33,6 +33,9 @@ from human2locoman.contract import (
     check_mode,
 )
 from human2locoman.errors import ConfigError
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 LOG = logging.getLogger(__name__)
 SHEET_SAMPLES = 4
@@ -92,9 +95,13 @@ def human_objects(mode: str) -> tuple[Any, ...]:
     return (table, *(cubes[hand] for hand in active_hands(check_mode(mode))))
 
 
-def human_motion(env: Any, seconds: float) -> Motion:
+def human_motion(env: H2LEnv, seconds: float) -> Motion:
     """Reach, pinch, lift, carry and release each cube; the head looks down a little meanwhile."""
+    from human2locoman.sim.human import HumanDemonstrator
+
     human = env.agent
+    if not isinstance(human, HumanDemonstrator):
+        raise ConfigError(f"the human's motion needs the simulated human, not {type(human).__name__}")
     rest = env.default_command()
     # above (open), down (open), pinch, hold the pinch, lift, carry, release, back to rest
     grips = [GRIPPER_OPEN] * 2 + [GRIPPER_CLOSED] * 4 + [GRIPPER_OPEN] * 2
@@ -113,12 +120,17 @@ def human_motion(env: Any, seconds: float) -> Motion:
     return keyframe_motion([rest, *keys], seconds)
 
 
-def robot_motion(env: Any) -> Motion:
+def robot_motion(env: H2LEnv) -> Motion:
     """Unimanual: stand on four legs and shift onto three (the scripted transition), then sweep."""
+    from human2locoman.sim.robot import LocoManRobot
+
+    robot = env.agent
+    if not isinstance(robot, LocoManRobot):
+        raise ConfigError(f"the robot's motion needs LocoMan, not {type(robot).__name__}")
     if env.config.mode != "bimanual":
-        env.agent.reset("stance")
-        env.agent.transition(env.config.mode)
-    return RobotSweep(env.agent, env.config.mode, env.active_arms)
+        robot.reset("stance")
+        robot.transition(env.config.mode)
+    return RobotSweep(robot, env.config.mode, env.active_arms)
 
 
 class RobotSweep:
@@ -173,7 +185,7 @@ def blend_commands(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
     return out
 
 
-def record(env: Any, motion: Motion, seconds: float, out: Path, stem: str) -> tuple[Path, Path]:
+def record(env: H2LEnv, motion: Motion, seconds: float, out: Path, stem: str) -> tuple[Path, Path]:
     """Run ``motion``; write the third-person mp4 and the contact sheet of every camera."""
     from human2locoman.sim.cameras import WRIST_CAMERAS
     from human2locoman.sim.video import Mp4Writer, contact_sheet, write_png
@@ -198,7 +210,7 @@ def record(env: Any, motion: Motion, seconds: float, out: Path, stem: str) -> tu
     return video.path, sheet
 
 
-def run_viewer(env: Any, motion: Motion, seconds: float) -> None:
+def run_viewer(env: H2LEnv, motion: Motion, seconds: float) -> None:
     """The passive MuJoCo viewer, in real time, looping the motion until the window closes."""
     import mujoco.viewer
 

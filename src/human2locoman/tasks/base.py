@@ -14,13 +14,16 @@ from __future__ import annotations
 import abc
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import mujoco
 import numpy as np
 
 from human2locoman.errors import ConfigError
 from human2locoman.sim.scene import SIZE_COUNT, GeomPart, ObjectSpec, Texture, object_body_name
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 PARK_ORIGIN = (-3.0, -2.5)
 """World xy where unused objects of a set wait, in a row along +y, far behind the embodiment."""
@@ -355,7 +358,7 @@ class Task(abc.ABC):
         """The placements and targets of episode ``seed`` (deterministic in the seed)."""
 
     @abc.abstractmethod
-    def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, Any], dict[str, str]]:
+    def conditions(self, env: H2LEnv, plan: EpisodePlan) -> tuple[dict[str, Any], dict[str, str]]:
         """Whether each substep's condition (a bool, or ``{part: bool}``, see :class:`SubstepMonitor`) holds in
         the simulator now, and a reason for each that does not."""
 
@@ -363,12 +366,12 @@ class Task(abc.ABC):
         return SubstepMonitor(self.substeps)
 
 
-def body_position(env: Any, name: str) -> np.ndarray:
+def body_position(env: H2LEnv, name: str) -> np.ndarray:
     """``(3,)`` world position of task object ``name``."""
     return np.array(env.data.xpos[env.model.body(object_body_name(name)).id])
 
 
-def grasp_point(env: Any, hand: str) -> np.ndarray:
+def grasp_point(env: H2LEnv, hand: str) -> np.ndarray:
     """``(3,)`` world point where ``hand`` holds objects: the robot's eef site, the human's thumb-index midpoint."""
     model, data = env.model, env.data
     if env.config.embodiment == "locoman":

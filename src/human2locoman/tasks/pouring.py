@@ -19,7 +19,7 @@ Substeps: ``pick_up`` (both cups lifted ``lift`` above their resting height, eac
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -40,6 +40,9 @@ from human2locoman.tasks.base import (
     sample_positions,
 )
 from human2locoman.tasks.shoe_rack import body_rotation
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 DEFAULT_WALL_M = 0.003
 DEFAULT_BOTTOM_M = 0.004
@@ -205,12 +208,12 @@ class Pouring(Task):
         targets = {"right": cups[0], "left": cups[1], "source": source, "receiver": receiver, "ball": ball}
         return EpisodePlan(seed=seed, object_poses=poses, targets=targets)
 
-    def ball_in(self, env: Any, cup: Item, ball: Item) -> bool:
+    def ball_in(self, env: H2LEnv, cup: Item, ball: Item) -> bool:
         """Whether the centre of ``ball`` is inside the cavity of ``cup`` (see :class:`Cavity`)."""
         local = body_rotation(env, cup.name).T @ (body_position(env, ball.name) - body_position(env, cup.name))
         return self.cavities[cup.name].contains(local)
 
-    def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
+    def conditions(self, env: H2LEnv, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
         targets = plan.targets
         held, placed, why = True, True, {}
         for hand in HANDS:

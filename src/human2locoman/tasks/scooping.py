@@ -16,7 +16,7 @@ height within ``rest_tolerance`` (so resting, not held up), the clump still in t
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -37,6 +37,9 @@ from human2locoman.tasks.base import (
 )
 from human2locoman.tasks.shoe_rack import body_rotation, footprint_extents
 from human2locoman.tasks.toy_collection import Basket
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 ON_BLADE_MARGIN_M = 0.01
 """Slack (m) above the clump's height over the blade that still counts as on the shovel."""
@@ -158,13 +161,13 @@ class Scooping(Task):
         poses[clump.name] = np.array([cx, cy, self.litter_box.z + clump.half_height, 0.0, 0.0, clump_yaw])
         return EpisodePlan(seed=seed, object_poses=poses, targets={"shovel": shovel, "litter": clump})
 
-    def blade_pose(self, env: Any, shovel: Item) -> np.ndarray:
+    def blade_pose(self, env: H2LEnv, shovel: Item) -> np.ndarray:
         """``(4, 4)`` world pose of ``shovel``'s blade."""
         body = geometry.make_pose(body_rotation(env, shovel.name), body_position(env, shovel.name))
         part = blade(shovel)
         return np.asarray(body @ geometry.make_pose(geometry.rpy_to_matrix(part.rpy), part.pos))
 
-    def on_shovel(self, env: Any, shovel: Item, clump: Item) -> bool:
+    def on_shovel(self, env: H2LEnv, shovel: Item, clump: Item) -> bool:
         """Whether ``clump`` rests on the top face of ``shovel``'s blade (in the blade's frame)."""
         local = geometry.transform_points(
             geometry.pose_inverse(self.blade_pose(env, shovel)), body_position(env, clump.name)[None]
@@ -173,7 +176,7 @@ class Scooping(Task):
         top = hz + 2.0 * clump.half_height + ON_BLADE_MARGIN_M
         return bool(abs(local[0]) <= hx and abs(local[1]) <= hy and hz <= local[2] <= top)
 
-    def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
+    def conditions(self, env: H2LEnv, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
         shovel, clump = plan.targets["shovel"], plan.targets["litter"]
         position, litter_at = body_position(env, shovel.name), body_position(env, clump.name)
         rest = plan.object_poses[shovel.name]

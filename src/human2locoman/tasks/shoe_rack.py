@@ -20,7 +20,7 @@ edge. Shoes are boxes; the config lists pairs (``<pair>_left`` / ``<pair>_right`
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -38,13 +38,16 @@ from human2locoman.tasks.base import (
     park_pose,
 )
 
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
-def body_rotation(env: Any, name: str) -> np.ndarray:
+
+def body_rotation(env: H2LEnv, name: str) -> np.ndarray:
     """``(3, 3)`` world rotation of task object ``name``."""
     return np.array(env.data.xmat[env.model.body(object_body_name(name)).id]).reshape(3, 3)
 
 
-def body_yaw(env: Any, name: str) -> float:
+def body_yaw(env: H2LEnv, name: str) -> float:
     """World yaw (rad) of task object ``name``."""
     return float(geometry.matrix_to_rpy(body_rotation(env, name))[2])
 
@@ -274,7 +277,7 @@ class ShoeRack(Task):
                 return ys
         raise ConfigError(f"shoe_rack: no room for two shoes side by side in y range {self.y_ranges[0]}")
 
-    def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
+    def conditions(self, env: H2LEnv, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
         shoes, lines = plan.targets["shoes"], plan.targets["line_x"]
         xs = [float(body_position(env, s.name)[0]) for s in shoes]
         yaws = [body_yaw(env, s.name) for s in shoes]

@@ -10,7 +10,7 @@ toys each is a part that may happen at its own time.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from human2locoman.tasks.base import (
     park_pose,
     sample_positions,
 )
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 
 @dataclass(frozen=True)
@@ -158,7 +161,7 @@ class ToyCollection(Task):
             targets[hand] = toy
         return EpisodePlan(seed=seed, object_poses=poses, targets=targets)
 
-    def conditions(self, env: Any, plan: EpisodePlan) -> tuple[dict[str, Any], dict[str, str]]:
+    def conditions(self, env: H2LEnv, plan: EpisodePlan) -> tuple[dict[str, Any], dict[str, str]]:
         """Per toy (a part of each substep): held now, and in the basket and let go now."""
         grasped, released, why = {}, {}, {}
         for hand, toy in plan.targets.items():

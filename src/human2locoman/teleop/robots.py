@@ -6,7 +6,7 @@ Observations use the env's format: ``{"images": {view: (H, W, 3) uint8}, "propri
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -14,6 +14,9 @@ from human2locoman import geometry
 from human2locoman.contract import BODY, COMMAND_DIM, EEFS, GRIPPERS
 from human2locoman.embodiments import Embodiment
 from human2locoman.errors import ConfigError
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 Observation = dict[str, Any]
 STANDING_RESET = np.array(
@@ -54,7 +57,7 @@ class EnvRobot:
     ``object_poses``: ``{name: (6,) xyz + rpy}`` where each reset places the task's free objects (a task's
     ``EpisodePlan.object_poses``; empty: where the scene put them)."""
 
-    def __init__(self, env: Any, object_poses: dict[str, np.ndarray] | None = None) -> None:
+    def __init__(self, env: H2LEnv, object_poses: dict[str, np.ndarray] | None = None) -> None:
         self.env = env
         self.object_poses = dict(object_poses or {})
 

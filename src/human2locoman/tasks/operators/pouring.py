@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from human2locoman.tasks.base import EpisodePlan, Item
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import HumanRig, PathOperator
 from human2locoman.tasks.pouring import Pouring
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 
 @dataclass
@@ -68,7 +71,7 @@ class HumanPourRig(HumanRig):
     """:class:`HumanRig` whose wrists also roll by their :class:`TiltPath` (``tilts[hand]``, none: no roll)
     about the grasp point."""
 
-    def __init__(self, env: Any, pinches: Mapping[str, tuple[float, float]]) -> None:
+    def __init__(self, env: H2LEnv, pinches: Mapping[str, tuple[float, float]]) -> None:
         super().__init__(env, pinches)
         self.tilts: dict[str, TiltPath] = {}
 
@@ -232,7 +235,7 @@ class Choreography:
         return clear_s
 
 
-def pouring_operator(task: Pouring, plan: EpisodePlan, env: Any) -> PathOperator:
+def pouring_operator(task: Pouring, plan: EpisodePlan, env: H2LEnv) -> PathOperator:
     """The human's demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
     rng = np.random.default_rng([plan.seed, 0x9047])
     cups: dict[str, Item] = {hand: plan.targets[hand] for hand in HANDS}

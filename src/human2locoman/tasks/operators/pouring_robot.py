@@ -18,7 +18,7 @@ on the path (eq. 1 maps the wrist's rotation relative to its reset onto the grip
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from human2locoman.tasks.operators.motion import Style
 from human2locoman.tasks.operators.pouring import FORWARD, UP, Choreography, TiltPath
 from human2locoman.tasks.operators.rigs import PathOperator, RobotRig
 from human2locoman.tasks.pouring import Pouring
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 OPEN_GRIP_RAD = 1.0
 """The gripper opens only this far (about 2 cm clear of a handle's side): wider, the swinging jaw sweeps into
@@ -74,7 +77,7 @@ class RollingRig(RobotRig):
     """:class:`RobotRig` whose grippers also roll by their :class:`TiltPath` (``tilts[hand]``; none: no roll),
     a world-axis rotation of the gripper about its grasp point."""
 
-    def __init__(self, env: Any) -> None:
+    def __init__(self, env: H2LEnv) -> None:
         super().__init__(env)
         self.tilts: dict[str, TiltPath] = {}
         self._reset_rotations: dict[str, np.ndarray] = {
@@ -92,7 +95,7 @@ class RollingRig(RobotRig):
         return self.mapping.pinch.tip_distance(OPEN_GRIP_RAD) if grip_open else super().pinch(False)
 
 
-def robot_pouring_operator(task: Pouring, plan: EpisodePlan, env: Any) -> PouringOperator:
+def robot_pouring_operator(task: Pouring, plan: EpisodePlan, env: H2LEnv) -> PouringOperator:
     """LocoMan's demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
     cups: dict[str, Item] = {hand: plan.targets[hand] for hand in HANDS}
     missing = [cup.name for cup in cups.values() if cup.name not in task.handles]
@@ -188,7 +191,7 @@ class PouringOperator(PathOperator):
     """:class:`PathOperator` that, once the receiver stands on the table (at ``replan_s``), looks where it and the
     held source cup actually are (as the shoe-rack operator looks at its shoes) and plans the pour from there."""
 
-    def __init__(self, rig: RollingRig, moves: Choreography, pour: Pour, env: Any, replan_s: float) -> None:
+    def __init__(self, rig: RollingRig, moves: Choreography, pour: Pour, env: H2LEnv, replan_s: float) -> None:
         super().__init__(rig, moves.paths, moves.styles)
         self.moves, self.pour, self.env, self.replan_s = moves, pour, env, replan_s
         self._keyframes = (len(moves.paths[pour.hand].times), len(moves.rolls[pour.hand].times))

@@ -15,15 +15,20 @@ gripper close). A rig turns them into what a headset would stream:
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from human2locoman import geometry
 from human2locoman.contract import BODY, EEF, EEF_POSITION, HANDS
+from human2locoman.errors import ConfigError
+from human2locoman.sim.human import HumanDemonstrator
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.teleop.mapping import MappingConfig
 from human2locoman.teleop.sources.scripted import ScriptedOperator
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 ROBOT_HEAD = (0.0, 0.0, 1.6)
 ROBOT_WRISTS = {"right": (0.35, -0.2, 1.25), "left": (0.35, 0.2, 1.25)}
@@ -99,15 +104,18 @@ class HumanRig:
     """Wrist pitch (rad) while working: the thumb-index pinch is then about level."""
 
     def __init__(
-        self, env: Any, pinches: Mapping[str, tuple[float, float]], mapping: MappingConfig | None = None
+        self, env: H2LEnv, pinches: Mapping[str, tuple[float, float]], mapping: MappingConfig | None = None
     ) -> None:
+        human = env.agent
+        if not isinstance(human, HumanDemonstrator):
+            raise ConfigError(f"HumanRig drives the simulated human, not {type(human).__name__}")
         self.mapping = mapping or MappingConfig()
         self._yaws: dict[str, float] = {hand: pinches[hand][0] if hand in pinches else 0.0 for hand in HANDS}
         self._reset = env.default_command()
         self._head = geometry.xyzrpy_to_pose(self._reset[BODY])
         self._wrists: dict[str, np.ndarray] = {hand: geometry.xyzrpy_to_pose(self._reset[EEF[hand]]) for hand in HANDS}
         self._offsets: dict[str, np.ndarray] = {
-            hand: env.agent.pinch_point(hand, pinches.get(hand, (0.0, 0.03))[1]) for hand in HANDS
+            hand: human.pinch_point(hand, pinches.get(hand, (0.0, 0.03))[1]) for hand in HANDS
         }
 
     def head(self, t: float) -> np.ndarray:
@@ -167,7 +175,7 @@ class RobotRig:
     pad_clearance_m = 0.004
     """The least room left between the fixed pad and the object."""
 
-    def __init__(self, env: Any, mapping: MappingConfig | None = None, centre_in_jaws: bool = False) -> None:
+    def __init__(self, env: H2LEnv, mapping: MappingConfig | None = None, centre_in_jaws: bool = False) -> None:
         self.mapping = mapping or MappingConfig()
         self.centre_in_jaws = centre_in_jaws
         self.from_above = env.config.mode == "bimanual"

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +27,9 @@ from human2locoman.tasks.base import EpisodePlan, Item
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import HumanRig, PathOperator
 from human2locoman.tasks.scooping import Scooping, blade
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 GRIP_ALONG = 0.1
 """The pinch holds the handle this fraction of its half length ahead of its middle (toward the blade, over
@@ -91,7 +94,7 @@ class ToolRig(HumanRig):
     point: it yaws about the vertical, rolls about the tool's resting long axis ``axis (3,)`` (unified frame)
     and pitches about the horizontal axis across it (positive: the tool's tip down)."""
 
-    def __init__(self, env: Any, pinches: dict[str, tuple[float, float]], axis: np.ndarray, turns: HandPath) -> None:
+    def __init__(self, env: H2LEnv, pinches: dict[str, tuple[float, float]], axis: np.ndarray, turns: HandPath) -> None:
         super().__init__(env, pinches)
         self.axis = np.asarray(axis, dtype=np.float64) / np.linalg.norm(axis)
         self.across = np.cross(UP, self.axis)
@@ -203,7 +206,7 @@ def add_scoop_stroke(
     path.add(seconds(1.0), unified(scoop.scooped + scoop.above_box), False, held)
 
 
-def scooping_operator(task: Scooping, plan: EpisodePlan, env: Any) -> PathOperator:
+def scooping_operator(task: Scooping, plan: EpisodePlan, env: H2LEnv) -> PathOperator:
     """The human's demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
     rng = np.random.default_rng([plan.seed, 0x5C0])
     shovel, hand = plan.targets["shovel"], task.hand

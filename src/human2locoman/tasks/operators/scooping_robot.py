@@ -12,7 +12,7 @@ pose of the tool is a turn of the gripper about its grasp point (:class:`Gripper
 from __future__ import annotations
 
 from functools import partial
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -34,6 +34,9 @@ from human2locoman.tasks.operators.scooping import (
 )
 from human2locoman.tasks.operators.shoe_rack import LEAN_M, LeaningRig
 from human2locoman.tasks.scooping import Scooping, blade
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 GRIP_ABOVE_M = 0.006
 """The gripper closes this far above the handle's centre (its pads, taller than the handle, clear the back plate
@@ -63,7 +66,7 @@ class GripperToolRig(LeaningRig):
     eef site is the grasp point, so a turn changes only the wrist's rotation (eq. 1: ``R_eef = R_eef0 R_wrist``
     for a wrist that starts unrotated)."""
 
-    def __init__(self, env: Any, lean_m: float, hand: str, turns: HandPath) -> None:
+    def __init__(self, env: H2LEnv, lean_m: float, hand: str, turns: HandPath) -> None:
         super().__init__(env, lean_m)
         self.eef0 = geometry.rpy_to_matrix(np.asarray(self._p0[EEF_RPY[hand]], dtype=np.float64))
         pointing = -self.eef0[:, 2]
@@ -85,7 +88,7 @@ class GripperToolRig(LeaningRig):
         return geometry.make_pose(self.eef0.T @ self.gripper_turn(t) @ self.eef0, base[:3, 3])
 
 
-def scooping_robot_operator(task: Scooping, plan: EpisodePlan, env: Any) -> PathOperator:
+def scooping_robot_operator(task: Scooping, plan: EpisodePlan, env: H2LEnv) -> PathOperator:
     """LocoMan's demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
     handle_grasp(plan.targets["shovel"])  # the shovel has a handle
     rng = np.random.default_rng([plan.seed, 0x5C1])

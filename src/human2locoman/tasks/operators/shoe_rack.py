@@ -17,7 +17,7 @@ reach deep inside), then pokes the toe in, on its protruding half for the last f
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -27,6 +27,9 @@ from human2locoman.tasks.base import EpisodePlan, Item, body_position
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import ROBOT_HEAD, HumanRig, PathOperator, RobotRig
 from human2locoman.tasks.shoe_rack import ShoeRack, body_yaw, footprint_extents
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 STANDOFF_M = 0.035
 """How far in front of the contact point a tap starts and ends."""
@@ -67,7 +70,7 @@ class Job:
 class TappingOperator(PathOperator):
     """A :class:`PathOperator` whose one hand's path grows a tap at a time from the simulator's state."""
 
-    def __init__(self, rig: Any, env: Any, task: ShoeRack, hand: str, jobs: list[Job], style: Style, seed: int):
+    def __init__(self, rig: Any, env: H2LEnv, task: ShoeRack, hand: str, jobs: list[Job], style: Style, seed: int):
         self.env, self.task, self.hand, self.jobs = env, task, hand, list(jobs)
         self.rng = np.random.default_rng([seed, 0x5E0])
         self.to_unified = geometry.pose_inverse(env.agent.unified_frame)
@@ -211,7 +214,7 @@ class LeaningRig(RobotRig):
     head follows a path of ``(forward m, 0, yaw rad)`` keyframes, scaled so that the torso (eq. 1) moves
     forward by ``lean_m`` and turns by the yaws given to :meth:`turn`."""
 
-    def __init__(self, env: Any, lean_m: float) -> None:
+    def __init__(self, env: H2LEnv, lean_m: float) -> None:
         super().__init__(env)
         lean = np.array([lean_m / self.mapping.torso_translation_scale, 0.0, 0.0])
         self.posture = HandPath().add(0.0, np.zeros(3), False).add(LEAN_S, lean, False)
@@ -227,7 +230,7 @@ class LeaningRig(RobotRig):
         return geometry.make_pose(geometry.rot_z(yaw), np.asarray(ROBOT_HEAD) + np.array([forward, 0.0, 0.0]))
 
 
-def gripper_extent(env: Any, hand: str) -> tuple[np.ndarray, np.ndarray]:
+def gripper_extent(env: H2LEnv, hand: str) -> tuple[np.ndarray, np.ndarray]:
     """``(lo (3,), hi (3,))`` the world-axis box around the closed gripper's collision geoms, relative to the
     hand's grasp point (the eef site), as the gripper is held now."""
     model, data = env.model, env.data
@@ -245,7 +248,7 @@ class PokingOperator(TappingOperator):
     of the toe, looking at the shoe before every tap; between taps it waits in front of the toe."""
 
     def __init__(
-        self, rig: LeaningRig, env: Any, task: ShoeRack, hand: str, jobs: list[Job], style: Style, seed: int
+        self, rig: LeaningRig, env: H2LEnv, task: ShoeRack, hand: str, jobs: list[Job], style: Style, seed: int
     ) -> None:
         super().__init__(rig, env, task, hand, jobs, style, seed)
         self.leaning = rig
@@ -326,7 +329,7 @@ class PokingOperator(TappingOperator):
         return start, start + np.array([ROBOT_STANDOFF_M + push, 0.0, 0.0])
 
 
-def shoe_rack_operator(task: ShoeRack, plan: EpisodePlan, env: Any) -> TappingOperator:
+def shoe_rack_operator(task: ShoeRack, plan: EpisodePlan, env: H2LEnv) -> TappingOperator:
     """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
     shoes, lines = plan.targets["shoes"], plan.targets["line_x"]
     rng = np.random.default_rng([plan.seed, 0x5E1])

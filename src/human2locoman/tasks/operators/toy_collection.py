@@ -9,7 +9,7 @@ its fixed pad.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,8 +19,11 @@ from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import HumanRig, PathOperator, Rig, RobotRig
 from human2locoman.tasks.toy_collection import ToyCollection
 
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
-def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: Any) -> PathOperator:
+
+def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: H2LEnv) -> PathOperator:
     """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
     rng = np.random.default_rng([plan.seed, 0x70C])
     yaws = {hand: float(plan.object_poses[toy.name][5]) for hand, toy in plan.targets.items()}
