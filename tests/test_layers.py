@@ -10,7 +10,7 @@ import human2locoman
 
 PACKAGE = Path(human2locoman.__file__).parent
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("__init__", "errors", "config", "contract", "geometry", "atomic", "outdir", "embodiments", "configs"),
+    ("__init__", "errors", "config", "registry", "contract", "geometry", "atomic", "outdir", "embodiments", "configs"),
     ("data",),
     ("control",),
     ("sim",),

@@ -13,11 +13,10 @@ from conftest import CHUNK, IMAGE_SIZES
 
 from human2locoman.embodiments import default_registry
 from human2locoman.errors import ConfigError, DataError
-from human2locoman.policy import registry
 from human2locoman.policy.base import Policy
 from human2locoman.policy.mxt.config import MXTConfig
 from human2locoman.policy.registry import (
-    BUILTIN_MODULES,
+    POLICIES,
     available_policies,
     build_policy,
     make_config,
@@ -27,9 +26,8 @@ from human2locoman.policy.registry import (
 
 def test_the_four_policies_are_available() -> None:
     # Other tests may register policies of their own; the built-ins are always there.
-    assert sorted(BUILTIN_MODULES) == ["hit", "hpt", "mxt", "mxt_agg"]
-    assert set(BUILTIN_MODULES) <= set(available_policies())
-    with pytest.raises(ConfigError, match="unknown policy 'act'"):
+    assert {"hit", "hpt", "mxt", "mxt_agg"} <= set(available_policies())
+    with pytest.raises(ConfigError, match=r"^unknown policy 'act' \(known: hit, hpt, mxt, mxt_agg"):
         make_config("act")
 
 
@@ -69,7 +67,7 @@ def test_a_view_without_a_token_count_is_a_config_error() -> None:
 
 
 def test_a_new_policy_is_one_registration(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
+    monkeypatch.setattr(POLICIES, "entries", dict(POLICIES.entries))
 
     @register_policy("tiny_mean")
     class TinyMean(Policy):
@@ -77,6 +75,8 @@ def test_a_new_policy_is_one_registration(monkeypatch: pytest.MonkeyPatch) -> No
 
     assert "tiny_mean" in available_policies()
     assert isinstance(make_config("tiny_mean", {"hidden_dim": 64}), MXTConfig)
+    with pytest.raises(ConfigError, match="policy 'tiny_mean' is registered twice"):
+        register_policy("tiny_mean")(type("Other", (Policy,), {"config_class": MXTConfig}))
 
 
 def test_pretrained_backbone_is_loaded_from_a_local_file(tmp_path: Path, make_policy: Callable) -> None:

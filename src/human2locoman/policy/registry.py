@@ -1,12 +1,11 @@
 """The policy registry: a name -> (config class, model class).
 
-A new policy is one config file, one model file (decorated with :func:`register_policy`) and one line
-in ``BUILTIN_MODULES`` so that its module is imported when its name is asked for.
+A new policy is one config file, one model file and one line in :data:`POLICIES` naming its model class, whose
+module is imported when its name is asked for.
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, TypeVar
 
@@ -14,25 +13,27 @@ from human2locoman.config import from_dict
 from human2locoman.embodiments import Embodiment
 from human2locoman.errors import ConfigError
 from human2locoman.policy.base import Policy, PolicyConfig
+from human2locoman.registry import Registry
 
-BUILTIN_MODULES: dict[str, str] = {
-    "mxt": "human2locoman.policy.mxt.model",
-    "mxt_agg": "human2locoman.policy.mxt_agg.model",
-    "hpt": "human2locoman.policy.hpt.model",
-    "hit": "human2locoman.policy.hit.model",
-}
-
-_REGISTRY: dict[str, tuple[type[PolicyConfig], type[Policy]]] = {}
+POLICIES: Registry[str, type[Policy]] = Registry(
+    "policy",
+    {
+        "mxt": "human2locoman.policy.mxt.model:MXTPolicy",
+        "mxt_agg": "human2locoman.policy.mxt_agg.model:MXTAggPolicy",
+        "hpt": "human2locoman.policy.hpt.model:HPTPolicy",
+        "hit": "human2locoman.policy.hit.model:HITPolicy",
+    },
+)
+"""Policy name -> model class (a :class:`Policy` subclass; its ``config_class`` is the config), the built-ins by
+``"module:class"``."""
 PolicyType = TypeVar("PolicyType", bound=type[Policy])
 
 
 def register_policy(name: str) -> Callable[[PolicyType], PolicyType]:
-    """Class decorator: ``@register_policy("mxt")`` on a Policy subclass (its ``config_class`` is used)."""
+    """Class decorator for a policy outside :data:`POLICIES`: ``@register_policy("mine")`` on a Policy subclass."""
 
     def decorate(model_class: PolicyType) -> PolicyType:
-        if name in _REGISTRY and _REGISTRY[name][1] is not model_class:
-            raise ConfigError(f"policy '{name}' is registered twice")
-        _REGISTRY[name] = (model_class.config_class, model_class)
+        POLICIES.add(name, model_class)
         return model_class
 
     return decorate
@@ -40,16 +41,13 @@ def register_policy(name: str) -> Callable[[PolicyType], PolicyType]:
 
 def available_policies() -> list[str]:
     """Names of all known policies."""
-    return sorted(set(BUILTIN_MODULES) | set(_REGISTRY))
+    return POLICIES.names()
 
 
 def policy_classes(name: str) -> tuple[type[PolicyConfig], type[Policy]]:
     """``(config class, model class)`` of a policy name."""
-    if name not in _REGISTRY and name in BUILTIN_MODULES:
-        importlib.import_module(BUILTIN_MODULES[name])
-    if name not in _REGISTRY:
-        raise ConfigError(f"unknown policy '{name}' (known: {', '.join(available_policies())})")
-    return _REGISTRY[name]
+    model_class = POLICIES[name]
+    return model_class.config_class, model_class
 
 
 def make_config(

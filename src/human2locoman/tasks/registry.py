@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -9,29 +10,26 @@ from typing import Any
 import yaml
 
 from human2locoman.errors import ConfigError
+from human2locoman.registry import Registry
 from human2locoman.tasks.base import Task
 from human2locoman.tasks.pouring import Pouring
 from human2locoman.tasks.scooping import Scooping
 from human2locoman.tasks.shoe_rack import ShoeRack
 from human2locoman.tasks.toy_collection import ToyCollection
 
-TASKS: dict[str, type[Any]] = {
-    "toy_collection": ToyCollection,
-    "shoe_rack": ShoeRack,
-    "pouring": Pouring,
-    "scooping": Scooping,
-}
+TASKS: Registry[str, Callable[[dict[str, Any], str, str, str], Task]] = Registry(
+    "task", {"toy_collection": ToyCollection, "shoe_rack": ShoeRack, "pouring": Pouring, "scooping": Scooping}
+)
 OBJECT_SETS = ("robot", "human", "ood")
 
 
 def task_names() -> list[str]:
-    return sorted(TASKS)
+    return TASKS.names()
 
 
 def load_config(name: str, path: str | Path | None = None) -> dict[str, Any]:
     """The task's config: ``path`` when given, else the bundled ``configs/tasks/<name>.yaml``."""
-    if name not in TASKS:
-        raise ConfigError(f"unknown task {name!r} (known: {', '.join(task_names())})")
+    TASKS[name]  # a known task
     try:
         if path is None:
             text = resources.files("human2locoman.configs").joinpath("tasks", f"{name}.yaml").read_text()

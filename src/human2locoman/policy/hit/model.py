@@ -27,7 +27,6 @@ from human2locoman.embodiments import Embodiment
 from human2locoman.policy.base import Policy
 from human2locoman.policy.hit.config import HITConfig
 from human2locoman.policy.layers import sine_position_2d, transformer_encoder
-from human2locoman.policy.registry import register_policy
 
 
 class ImageEncoder(nn.Module):
@@ -86,7 +85,6 @@ class DecoderOnlyTrunk(nn.Module):
         return out[:, 1 + n_image : 1 + n_image + n_actions], out[:, 1 + n_image + n_actions :]
 
 
-@register_policy("hit")
 class HITPolicy(Policy):
     config_class = HITConfig
     config: HITConfig

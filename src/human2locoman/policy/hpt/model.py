@@ -25,7 +25,6 @@ from human2locoman.policy.layers import (
     sine_position_2d,
     transformer_encoder,
 )
-from human2locoman.policy.registry import register_policy
 
 
 class ImageStem(nn.Module):
@@ -70,7 +69,6 @@ class SelfAttentionTrunk(nn.Module):
         return self.blocks(tokens + self.input_position)
 
 
-@register_policy("hpt")
 class HPTPolicy(Policy):
     config_class = HPTConfig
     config: HPTConfig

@@ -20,7 +20,6 @@ from human2locoman.embodiments import Embodiment
 from human2locoman.policy.base import Policy
 from human2locoman.policy.layers import ChunkHead, EncoderDecoderTrunk, ImageTokenizer, ProprioTokenizer
 from human2locoman.policy.mxt.config import MXTConfig
-from human2locoman.policy.registry import register_policy
 
 SlotKind = Literal["image", "proprio"]
 
@@ -73,7 +72,6 @@ def build_detokenizer(c: MXTConfig, chunk_size: int, out_dim: int) -> ChunkHead:
     )
 
 
-@register_policy("mxt")
 class MXTPolicy(Policy):
     config_class = MXTConfig
     config: MXTConfig

@@ -19,10 +19,8 @@ from human2locoman.policy.mxt.model import (
     build_trunk,
 )
 from human2locoman.policy.mxt_agg.config import MXTAggConfig
-from human2locoman.policy.registry import register_policy
 
 
-@register_policy("mxt_agg")
 class MXTAggPolicy(Policy):
     config_class = MXTAggConfig
     config: MXTAggConfig
