@@ -8,11 +8,18 @@ height, the arc of carrying paths, reach errors that a later keyframe corrects, 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
+from human2locoman import geometry
 from human2locoman.errors import ConfigError
+
+UP = np.array([0.0, 0.0, 1.0])
+FORWARD = np.array([1.0, 0.0, 0.0])
+"""The unified frame's up and forward (unit)."""
 
 
 @dataclass(frozen=True)
@@ -99,3 +106,86 @@ class HandPath:
         s = s * s * (3.0 - 2.0 * s)
         position = self.positions[k - 1] + s * (self.positions[k] - self.positions[k - 1])
         return position, self.grips[k]
+
+
+@dataclass
+class TiltPath:
+    """Roll keyframes of one wrist about a unified-frame ``axis (3,)`` (unit): ``times (K,)`` increasing,
+    ``angles (K,)`` (rad), eased (smoothstep) in between like :class:`HandPath`; 0 before the first."""
+
+    axis: np.ndarray
+    times: list[float] = field(default_factory=list)
+    angles: list[float] = field(default_factory=list)
+
+    def add(self, duration_s: float, angle: float) -> TiltPath:
+        """Reach ``angle`` ``duration_s`` after the previous keyframe (the first one is at time ``duration_s``)."""
+        start = self.times[-1] if self.times else 0.0
+        self.times.append(start + max(duration_s, 0.0))
+        self.angles.append(float(angle))
+        return self
+
+    def at(self, t: float) -> float:
+        """The roll (rad) at time ``t``."""
+        k = int(np.searchsorted(self.times, t, side="right"))
+        if k == 0:
+            return 0.0
+        if k >= len(self.times):
+            return self.angles[-1]
+        span = self.times[k] - self.times[k - 1]
+        s = (t - self.times[k - 1]) / span if span > 0 else 1.0
+        return self.angles[k - 1] + s * s * (3.0 - 2.0 * s) * (self.angles[k] - self.angles[k - 1])
+
+    def rotation(self, t: float) -> np.ndarray:
+        """``(3, 3)`` the roll at ``t`` as a rotation about ``axis``."""
+        return geometry.axis_angle_to_matrix(np.asarray(self.axis, dtype=np.float64) * self.at(t))
+
+
+class Resting(Protocol):
+    """Where a rig's hands start: :meth:`rest` grasp points, :attr:`rest_grip_open` grips."""
+
+    rest_grip_open: bool
+
+    def rest(self, hand: str) -> np.ndarray: ...
+
+
+class Choreography:
+    """The hands' paths and wrist rolls for one episode, kept in step, with the episode's random generator: each
+    of ``styles``' hands starts at ``rig``'s rest and rolls about ``axes[hand] (3,)`` (unit)."""
+
+    def __init__(
+        self, rig: Resting, styles: dict[str, Style], rng: np.random.Generator, axes: Mapping[str, np.ndarray]
+    ) -> None:
+        self.rig, self.styles, self.rng = rig, styles, rng
+        self.paths = {hand: HandPath().add(0.0, rig.rest(hand), rig.rest_grip_open) for hand in styles}
+        self.rolls = {hand: TiltPath(axes[hand]).add(0.0, 0.0) for hand in styles}
+
+    def seconds(self, hand: str, base: float) -> float:
+        """``base`` seconds at this hand's speed, jittered by +-10 %."""
+        return base * float(self.rng.uniform(0.9, 1.1)) / self.styles[hand].speed
+
+    def add(self, hand: str, base_s: float, position: np.ndarray, grip_open: bool, roll: float | None = None) -> None:
+        """Move to ``position`` (and roll to ``roll``) in ``base_s`` at this hand's speed."""
+        duration = self.seconds(hand, base_s)
+        self.paths[hand].add(duration, position, grip_open)
+        rolls = self.rolls[hand]
+        rolls.add(duration, rolls.angles[-1] if roll is None else roll)
+
+    def hold(self, hand: str, duration_s: float, grip_open: bool | None = None) -> None:
+        """Stay put (and keep the roll) for ``duration_s``, optionally changing the grip."""
+        self.paths[hand].hold(duration_s, grip_open)
+        self.rolls[hand].add(duration_s, self.rolls[hand].angles[-1])
+
+    def sync(self, extra_s: float = 0.0) -> float:
+        """Both hands wait for the later one (and ``extra_s`` more); the time they then start again."""
+        end_s = max(path.end_s for path in self.paths.values()) + extra_s
+        for hand, path in self.paths.items():
+            self.hold(hand, end_s - path.end_s)
+        return end_s
+
+    def carry(self, hand: str, target: np.ndarray, over_m: float = 0.0) -> None:
+        """Carry the held cup along an arc (at least ``over_m`` above both ends) to ``target``."""
+        start = self.paths[hand].positions[-1]
+        middle = 0.5 * (start + target) + self.styles[hand].arc_m * UP
+        middle[2] = max(middle[2], max(start[2], target[2]) + over_m)
+        self.add(hand, 0.6, middle, False)
+        self.add(hand, 0.6, target, False)

@@ -19,52 +19,20 @@ closing in, carry arcs, tremor); the station, the pour's height and the tilt are
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from human2locoman import geometry
 from human2locoman.contract import HANDS
 from human2locoman.tasks.base import EpisodePlan, Item
-from human2locoman.tasks.operators.motion import HandPath, Style
+from human2locoman.tasks.operators.motion import FORWARD, UP, Choreography, Style, TiltPath
 from human2locoman.tasks.operators.rigs import HumanRig, PathOperator
 from human2locoman.tasks.pouring import Pouring
 
 if TYPE_CHECKING:
     from human2locoman.sim.env import H2LEnv
-
-
-@dataclass
-class TiltPath:
-    """Roll keyframes of one wrist about a unified-frame ``axis (3,)`` (unit): ``times (K,)`` increasing,
-    ``angles (K,)`` (rad), eased (smoothstep) in between like :class:`HandPath`; 0 before the first."""
-
-    axis: np.ndarray
-    times: list[float] = field(default_factory=list)
-    angles: list[float] = field(default_factory=list)
-
-    def add(self, duration_s: float, angle: float) -> TiltPath:
-        """Reach ``angle`` ``duration_s`` after the previous keyframe (the first one is at time ``duration_s``)."""
-        start = self.times[-1] if self.times else 0.0
-        self.times.append(start + max(duration_s, 0.0))
-        self.angles.append(float(angle))
-        return self
-
-    def at(self, t: float) -> float:
-        """The roll (rad) at time ``t``."""
-        k = int(np.searchsorted(self.times, t, side="right"))
-        if k == 0:
-            return 0.0
-        if k >= len(self.times):
-            return self.angles[-1]
-        span = self.times[k] - self.times[k - 1]
-        s = (t - self.times[k - 1]) / span if span > 0 else 1.0
-        return self.angles[k - 1] + s * s * (3.0 - 2.0 * s) * (self.angles[k] - self.angles[k - 1])
-
-    def rotation(self, t: float) -> np.ndarray:
-        """``(3, 3)`` the roll at ``t`` as a rotation about ``axis``."""
-        return geometry.axis_angle_to_matrix(np.asarray(self.axis, dtype=np.float64) * self.at(t))
 
 
 class HumanPourRig(HumanRig):
@@ -156,83 +124,40 @@ HUMAN_POUR = PourStyle(
 )
 OUTWARD = {"right": np.array([0.0, -1.0, 0.0]), "left": np.array([0.0, 1.0, 0.0])}
 """Each hand's side (unit, unified frame)."""
-UP = np.array([0.0, 0.0, 1.0])
-FORWARD = np.array([1.0, 0.0, 0.0])
 BACK_OUT_RISE = 0.5
 """Having let go, the hand backs out this much up per unit outward (its fingers leave the rim before the body)."""
 
 
-class Choreography:
-    """Both hands' paths and wrist rolls for one episode, kept in step, with the episode's random generator.
+def _pick_up(moves: Choreography, hand: str, grasp: np.ndarray, pour: PourStyle, roll: float = SIDE_ROLL) -> None:
+    """Reach beside ``grasp`` rolling the wrist (missing first, then correcting), come in open, close, lift."""
+    style, out = moves.styles[hand], OUTWARD[hand]
+    away = float(moves.rng.uniform(*pour.approach_m))
+    missed = grasp + away * out + np.array([style.reach_error_m[0], 0.0, abs(style.reach_error_m[1])])
+    moves.add(hand, 1.0, missed, True, roll)
+    moves.add(hand, 0.35, grasp + away * out, True)
+    moves.hold(hand, style.pause_s)
+    moves.add(hand, 0.6, grasp, True)
+    moves.hold(hand, 0.15)
+    moves.hold(hand, moves.seconds(hand, 0.7), False)
+    moves.hold(hand, style.pause_s, False)
+    moves.add(hand, 0.6, grasp + pour.lift_m * UP, False)
 
-    A hand's roll turns its wrist about the forward axis; positive turns the back of the hand outwards, so after
-    ``SIDE_ROLL`` the palm faces the cup from the hand's outer side."""
 
-    def __init__(self, rig: Any, styles: dict[str, Style], rng: np.random.Generator) -> None:
-        self.rig, self.styles, self.rng = rig, styles, rng
-        self.paths = {hand: HandPath().add(0.0, rig.rest(hand), rig.rest_grip_open) for hand in styles}
-        self.rolls = {hand: TiltPath(-OUTWARD[hand][1] * FORWARD).add(0.0, 0.0) for hand in styles}
-
-    def seconds(self, hand: str, base: float) -> float:
-        """``base`` seconds at this hand's speed, jittered by +-10 %."""
-        return base * float(self.rng.uniform(0.9, 1.1)) / self.styles[hand].speed
-
-    def add(self, hand: str, base_s: float, position: np.ndarray, grip_open: bool, roll: float | None = None) -> None:
-        """Move to ``position`` (and roll to ``roll``) in ``base_s`` at this hand's speed."""
-        duration = self.seconds(hand, base_s)
-        self.paths[hand].add(duration, position, grip_open)
-        rolls = self.rolls[hand]
-        rolls.add(duration, rolls.angles[-1] if roll is None else roll)
-
-    def hold(self, hand: str, duration_s: float, grip_open: bool | None = None) -> None:
-        """Stay put (and keep the roll) for ``duration_s``, optionally changing the grip."""
-        self.paths[hand].hold(duration_s, grip_open)
-        self.rolls[hand].add(duration_s, self.rolls[hand].angles[-1])
-
-    def sync(self, extra_s: float = 0.0) -> float:
-        """Both hands wait for the later one (and ``extra_s`` more); the time they then start again."""
-        end_s = max(path.end_s for path in self.paths.values()) + extra_s
-        for hand, path in self.paths.items():
-            self.hold(hand, end_s - path.end_s)
-        return end_s
-
-    def pick_up(self, hand: str, grasp: np.ndarray, pour: PourStyle, roll: float = SIDE_ROLL) -> None:
-        """Reach beside ``grasp`` rolling the wrist (missing first, then correcting), come in open, close, lift."""
-        style, out = self.styles[hand], OUTWARD[hand]
-        away = float(self.rng.uniform(*pour.approach_m))
-        missed = grasp + away * out + np.array([style.reach_error_m[0], 0.0, abs(style.reach_error_m[1])])
-        self.add(hand, 1.0, missed, True, roll)
-        self.add(hand, 0.35, grasp + away * out, True)
-        self.hold(hand, style.pause_s)
-        self.add(hand, 0.6, grasp, True)
-        self.hold(hand, 0.15)
-        self.hold(hand, self.seconds(hand, 0.7), False)
-        self.hold(hand, style.pause_s, False)
-        self.add(hand, 0.6, grasp + pour.lift_m * UP, False)
-
-    def carry(self, hand: str, target: np.ndarray, over_m: float = 0.0) -> None:
-        """Carry the held cup along an arc (at least ``over_m`` above both ends) to ``target``."""
-        start = self.paths[hand].positions[-1]
-        middle = 0.5 * (start + target) + self.styles[hand].arc_m * UP
-        middle[2] = max(middle[2], max(start[2], target[2]) + over_m)
-        self.add(hand, 0.6, middle, False)
-        self.add(hand, 0.6, target, False)
-
-    def set_down(self, hand: str, grasp: np.ndarray, pour: PourStyle, roll: float = SIDE_ROLL) -> float:
-        """Lower the cup from ``lift_m`` above ``grasp`` onto the table, let go, back out and go back to rest
-        (a wrist rolled by ``roll``, less than a quarter turn, unrolls while backing out); the time at which the
-        hand is clear of the cup."""
-        style = self.styles[hand]
-        out = OUTWARD[hand] + BACK_OUT_RISE * UP
-        self.add(hand, 0.6, grasp + 0.003 * UP, False)
-        self.hold(hand, style.pause_s, False)
-        self.hold(hand, self.seconds(hand, 0.3), True)
-        self.hold(hand, 0.2, True)
-        self.add(hand, 0.5, grasp + pour.approach_m[0] * out, True, max(roll, SIDE_ROLL))
-        self.add(hand, 0.4, grasp + pour.approach_m[0] * out + pour.lift_m * UP, True)
-        clear_s = self.paths[hand].end_s
-        self.add(hand, 0.7, self.rig.rest(hand), True, 0.0)
-        return clear_s
+def _set_down(moves: Choreography, hand: str, grasp: np.ndarray, pour: PourStyle, roll: float = SIDE_ROLL) -> float:
+    """Lower the cup from ``lift_m`` above ``grasp`` onto the table, let go, back out and go back to rest
+    (a wrist rolled by ``roll``, less than a quarter turn, unrolls while backing out); the time at which the
+    hand is clear of the cup."""
+    style = moves.styles[hand]
+    out = OUTWARD[hand] + BACK_OUT_RISE * UP
+    moves.add(hand, 0.6, grasp + 0.003 * UP, False)
+    moves.hold(hand, style.pause_s, False)
+    moves.hold(hand, moves.seconds(hand, 0.3), True)
+    moves.hold(hand, 0.2, True)
+    moves.add(hand, 0.5, grasp + pour.approach_m[0] * out, True, max(roll, SIDE_ROLL))
+    moves.add(hand, 0.4, grasp + pour.approach_m[0] * out + pour.lift_m * UP, True)
+    clear_s = moves.paths[hand].end_s
+    moves.add(hand, 0.7, moves.rig.rest(hand), True, 0.0)
+    return clear_s
 
 
 def pouring_operator(task: Pouring, plan: EpisodePlan, env: H2LEnv) -> PathOperator:
@@ -246,10 +171,10 @@ def pouring_operator(task: Pouring, plan: EpisodePlan, env: H2LEnv) -> PathOpera
     grasps = {hand: centres[hand] + pour.grip_height(cup) * UP for hand, cup in cups.items()}
     rig = HumanPourRig(env, {hand: (0.0, 2.0 * cup.radius) for hand, cup in cups.items()})
     styles = {hand: Style.draw(rng, rig.hover, rig.reach_error_m, rig.carry_arc) for hand in cups}
-    moves = Choreography(rig, styles, rng)
+    moves = Choreography(rig, styles, rng, {hand: -OUTWARD[hand][1] * FORWARD for hand in styles})
     rolls = {hand: pour.held_roll(cup) for hand, cup in cups.items()}
     for hand in cups:
-        moves.pick_up(hand, grasps[hand], pour, rolls[hand])
+        _pick_up(moves, hand, grasps[hand], pour, rolls[hand])
     moves.sync(0.2)
 
     middle = 0.5 * (centres["right"] + centres["left"])
@@ -257,7 +182,7 @@ def pouring_operator(task: Pouring, plan: EpisodePlan, env: H2LEnv) -> PathOpera
     station += np.array([pour.station_forward_m + rng.uniform(-0.01, 0.01), rng.uniform(-0.01, 0.01), 0.0])
     station_grasp = station + (grasps[receiver] - centres[receiver])
     moves.carry(receiver, station_grasp + pour.lift_m * UP)
-    clear_s = moves.set_down(receiver, station_grasp, pour, rolls[receiver])
+    clear_s = _set_down(moves, receiver, station_grasp, pour, rolls[receiver])
 
     rim = station[2] + cups[receiver].half_height
     pivot = np.array([station[0], station[1], rim]) + pour.pour_side_m * OUTWARD[source]
@@ -273,6 +198,6 @@ def pouring_operator(task: Pouring, plan: EpisodePlan, env: H2LEnv) -> PathOpera
     moves.hold(source, float(rng.uniform(0.6, 0.9)), False)
     moves.add(source, 0.9, beside, False, rolls[source])
     moves.carry(source, grasps[source] + pour.lift_m * UP, over_m=0.02)
-    moves.set_down(source, grasps[source], pour, rolls[source])
+    _set_down(moves, source, grasps[source], pour, rolls[source])
     rig.tilts.update(moves.rolls)
     return PathOperator(rig, moves.paths, styles)

@@ -26,8 +26,7 @@ from human2locoman import geometry
 from human2locoman.contract import EEF_RPY, HANDS
 from human2locoman.errors import ConfigError
 from human2locoman.tasks.base import EpisodePlan, Item
-from human2locoman.tasks.operators.motion import Style
-from human2locoman.tasks.operators.pouring import FORWARD, UP, Choreography, TiltPath
+from human2locoman.tasks.operators.motion import FORWARD, UP, Choreography, Resting, Style, TiltPath
 from human2locoman.tasks.operators.rigs import PathOperator, RobotRig
 from human2locoman.tasks.pouring import Pouring
 
@@ -117,8 +116,7 @@ def robot_pouring_operator(task: Pouring, plan: EpisodePlan, env: H2LEnv) -> Pou
         for hand, cup in cups.items()
     }
     styles: dict[str, Style] = {hand: Style.draw(rng, rig.hover, rig.reach_error_m, rig.carry_arc) for hand in HANDS}
-    moves = Choreography(rig, styles, rng)
-    moves.rolls = {hand: TiltPath(INWARD[hand][1] * FORWARD).add(0.0, 0.0) for hand in HANDS}
+    moves = Choreography(rig, styles, rng, {hand: INWARD[hand][1] * FORWARD for hand in HANDS})
     for hand in HANDS:
         _pick_up(moves, hand, grasps[hand], styles[hand], pour)
     moves.sync(0.2)
@@ -227,7 +225,7 @@ def _pick_up(moves: Choreography, hand: str, grasp: np.ndarray, style: Style, po
     moves.add(hand, 0.6, grasp + pour.lift_m * UP, False)
 
 
-def _set_down(moves: Choreography, hand: str, grasp: np.ndarray, rig: RobotRig) -> float:
+def _set_down(moves: Choreography, hand: str, grasp: np.ndarray, rig: Resting) -> float:
     """Lower the mug onto the table at ``grasp``, open, rise and go back to rest; the time the hand is clear."""
     style = moves.styles[hand]
     moves.add(hand, 0.6, grasp + 0.003 * UP, False)

@@ -39,6 +39,11 @@ ROBOT_OPEN_GAP_M = 0.056
 (measured: an object centred by it takes a reach error of about 1.2 cm either way, docs/cpu-recipe.md)."""
 TURN_S = 1.0
 """The human turns the wrist to the pinch yaw over the first second (while reaching)."""
+LEAN_M = (0.025, 0.035)
+"""LocoMan: the operator leans in (the torso moves forward this much, m, drawn per episode)"""
+LEAN_S = 1.0
+TORSO_TURN_S = 0.6
+"""LocoMan: the operator leans in over ``LEAN_S`` (s) and turns its torso to each yaw in ``TORSO_TURN_S`` (s)."""
 
 
 class Rig(Protocol):
@@ -219,6 +224,27 @@ class RobotRig:
     def pinch(self, grip_open: bool) -> float:
         angle = ROBOT_OPEN_GRIP_RAD if grip_open else self.mapping.pinch.gripper_closed_rad
         return self.mapping.pinch.tip_distance(angle)
+
+
+class LeaningRig(RobotRig):
+    """:class:`RobotRig` whose operator leans in over the first ``LEAN_S`` and turns before each tap: the
+    head follows a path of ``(forward m, 0, yaw rad)`` keyframes, scaled so that the torso (eq. 1) moves
+    forward by ``lean_m`` and turns by the yaws given to :meth:`turn`."""
+
+    def __init__(self, env: H2LEnv, lean_m: float) -> None:
+        super().__init__(env)
+        lean = np.array([lean_m / self.mapping.torso_translation_scale, 0.0, 0.0])
+        self.posture = HandPath().add(0.0, np.zeros(3), False).add(LEAN_S, lean, False)
+
+    def turn(self, yaw: float, start_s: float) -> None:
+        """Turn the torso to ``yaw`` (rad) over ``TORSO_TURN_S`` from ``start_s`` (or once the last turn is done)."""
+        last = self.posture.positions[-1]
+        self.posture.hold(start_s - self.posture.end_s)
+        self.posture.add(TORSO_TURN_S, np.array([last[0], 0.0, yaw / self.mapping.torso_rotation_scale]), False)
+
+    def head(self, t: float) -> np.ndarray:
+        forward, _, yaw = self.posture.at(t)[0]
+        return geometry.make_pose(geometry.rot_z(yaw), np.asarray(ROBOT_HEAD) + np.array([forward, 0.0, 0.0]))
 
 
 class PathOperator(ScriptedOperator):

@@ -24,7 +24,7 @@ from human2locoman import geometry
 from human2locoman.errors import ConfigError
 from human2locoman.sim.scene import GeomPart
 from human2locoman.tasks.base import EpisodePlan, Item
-from human2locoman.tasks.operators.motion import HandPath, Style
+from human2locoman.tasks.operators.motion import UP, HandPath, Style
 from human2locoman.tasks.operators.rigs import HumanRig, PathOperator
 from human2locoman.tasks.scooping import Scooping, blade
 
@@ -34,7 +34,6 @@ if TYPE_CHECKING:
 GRIP_ALONG = 0.1
 """The pinch holds the handle this fraction of its half length ahead of its middle (toward the blade, over
 the shovel's centre of mass)."""
-UP = np.array([0.0, 0.0, 1.0])
 
 
 @dataclass(frozen=True)

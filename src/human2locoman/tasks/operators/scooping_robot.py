@@ -19,10 +19,9 @@ import numpy as np
 from human2locoman import geometry
 from human2locoman.contract import EEF_RPY
 from human2locoman.tasks.base import EpisodePlan
-from human2locoman.tasks.operators.motion import HandPath, Style
-from human2locoman.tasks.operators.rigs import PathOperator
+from human2locoman.tasks.operators.motion import UP, HandPath, Style
+from human2locoman.tasks.operators.rigs import LEAN_M, LeaningRig, PathOperator
 from human2locoman.tasks.operators.scooping import (
-    UP,
     ScoopMotion,
     ToolPath,
     add_scoop_stroke,
@@ -32,7 +31,6 @@ from human2locoman.tasks.operators.scooping import (
     plan_scoop,
     to_frame,
 )
-from human2locoman.tasks.operators.shoe_rack import LEAN_M, LeaningRig
 from human2locoman.tasks.scooping import Scooping, blade
 
 if TYPE_CHECKING:

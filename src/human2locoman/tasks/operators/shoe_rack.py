@@ -25,7 +25,7 @@ import numpy as np
 from human2locoman import geometry
 from human2locoman.tasks.base import EpisodePlan, Item, body_position
 from human2locoman.tasks.operators.motion import HandPath, Style
-from human2locoman.tasks.operators.rigs import ROBOT_HEAD, HumanRig, PathOperator, RobotRig
+from human2locoman.tasks.operators.rigs import LEAN_M, HumanRig, LeaningRig, PathOperator
 from human2locoman.tasks.shoe_rack import ShoeRack, body_yaw, footprint_extents
 
 if TYPE_CHECKING:
@@ -167,19 +167,15 @@ class TappingOperator(PathOperator):
         return np.array([centre[0] + toe[0], centre[1] + toe[1], centre[2]]), direction, float(push), reach
 
 
-LEAN_M = (0.025, 0.035)
-"""LocoMan: the operator leans in (the torso moves forward this much, m, drawn per episode) ..."""
 TORSO_YAW_PER_M = 2.0
 TORSO_YAW_FROM_Y = -0.24
 TORSO_YAW_MAX = 0.25
-"""... and before each tap turns its torso inward by ``TORSO_YAW_PER_M`` rad per metre that the tap lies
+"""LocoMan: before each tap the operator turns its torso inward by ``TORSO_YAW_PER_M`` rad per metre that the tap lies
 inward of ``TORSO_YAW_FROM_Y`` (the right hand's; mirrored for the left), at most ``TORSO_YAW_MAX`` (rad):
 the three-legged robot's gripper reaches the inner part of the rack only with its torso turned, the outer
 part only without."""
 TORSO_YAW_JITTER = 0.03
 """Each episode's operator turns up to this much (rad) more or less."""
-LEAN_S = 1.0
-TURN_S = 0.6
 GRIPPER_GEOMS = ("palm", "fixed_pad", "moving_pad")
 ROBOT_STANDOFF_M = 0.03
 """LocoMan: a poke or a side tap starts and ends this far from its contact."""
@@ -207,27 +203,6 @@ CORNER_TURN = 0.12
 more, proportionally nearer the middle for less."""
 CORNER_GAIN = 1.2
 """A corner poke goes this many times the corner's lead (its x ahead of the toe's middle) further in."""
-
-
-class LeaningRig(RobotRig):
-    """:class:`RobotRig` whose operator leans in over the first ``LEAN_S`` and turns before each tap: the
-    head follows a path of ``(forward m, 0, yaw rad)`` keyframes, scaled so that the torso (eq. 1) moves
-    forward by ``lean_m`` and turns by the yaws given to :meth:`turn`."""
-
-    def __init__(self, env: H2LEnv, lean_m: float) -> None:
-        super().__init__(env)
-        lean = np.array([lean_m / self.mapping.torso_translation_scale, 0.0, 0.0])
-        self.posture = HandPath().add(0.0, np.zeros(3), False).add(LEAN_S, lean, False)
-
-    def turn(self, yaw: float, start_s: float) -> None:
-        """Turn the torso to ``yaw`` (rad) over ``TURN_S`` from ``start_s`` (or once the last turn is done)."""
-        last = self.posture.positions[-1]
-        self.posture.hold(start_s - self.posture.end_s)
-        self.posture.add(TURN_S, np.array([last[0], 0.0, yaw / self.mapping.torso_rotation_scale]), False)
-
-    def head(self, t: float) -> np.ndarray:
-        forward, _, yaw = self.posture.at(t)[0]
-        return geometry.make_pose(geometry.rot_z(yaw), np.asarray(ROBOT_HEAD) + np.array([forward, 0.0, 0.0]))
 
 
 def gripper_extent(env: H2LEnv, hand: str) -> tuple[np.ndarray, np.ndarray]:
