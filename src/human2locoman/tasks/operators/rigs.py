@@ -15,15 +15,20 @@ gripper close). A rig turns them into what a headset would stream:
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from human2locoman import geometry
 from human2locoman.contract import BODY, EEF, EEF_POSITION, HANDS
+from human2locoman.errors import ConfigError
+from human2locoman.sim.human import HumanDemonstrator
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.teleop.mapping import MappingConfig
 from human2locoman.teleop.sources.scripted import ScriptedOperator
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 ROBOT_HEAD = (0.0, 0.0, 1.6)
 ROBOT_WRISTS = {"right": (0.35, -0.2, 1.25), "left": (0.35, 0.2, 1.25)}
@@ -34,6 +39,11 @@ ROBOT_OPEN_GAP_M = 0.056
 (measured: an object centred by it takes a reach error of about 1.2 cm either way, docs/cpu-recipe.md)."""
 TURN_S = 1.0
 """The human turns the wrist to the pinch yaw over the first second (while reaching)."""
+LEAN_M = (0.025, 0.035)
+"""LocoMan: the operator leans in (the torso moves forward this much, m, drawn per episode)"""
+LEAN_S = 1.0
+TORSO_TURN_S = 0.6
+"""LocoMan: the operator leans in over ``LEAN_S`` (s) and turns its torso to each yaw in ``TORSO_TURN_S`` (s)."""
 
 
 class Rig(Protocol):
@@ -99,15 +109,18 @@ class HumanRig:
     """Wrist pitch (rad) while working: the thumb-index pinch is then about level."""
 
     def __init__(
-        self, env: Any, pinches: Mapping[str, tuple[float, float]], mapping: MappingConfig | None = None
+        self, env: H2LEnv, pinches: Mapping[str, tuple[float, float]], mapping: MappingConfig | None = None
     ) -> None:
+        human = env.agent
+        if not isinstance(human, HumanDemonstrator):
+            raise ConfigError(f"HumanRig drives the simulated human, not {type(human).__name__}")
         self.mapping = mapping or MappingConfig()
         self._yaws: dict[str, float] = {hand: pinches[hand][0] if hand in pinches else 0.0 for hand in HANDS}
         self._reset = env.default_command()
         self._head = geometry.xyzrpy_to_pose(self._reset[BODY])
         self._wrists: dict[str, np.ndarray] = {hand: geometry.xyzrpy_to_pose(self._reset[EEF[hand]]) for hand in HANDS}
         self._offsets: dict[str, np.ndarray] = {
-            hand: env.agent.pinch_point(hand, pinches.get(hand, (0.0, 0.03))[1]) for hand in HANDS
+            hand: human.pinch_point(hand, pinches.get(hand, (0.0, 0.03))[1]) for hand in HANDS
         }
 
     def head(self, t: float) -> np.ndarray:
@@ -167,7 +180,7 @@ class RobotRig:
     pad_clearance_m = 0.004
     """The least room left between the fixed pad and the object."""
 
-    def __init__(self, env: Any, mapping: MappingConfig | None = None, centre_in_jaws: bool = False) -> None:
+    def __init__(self, env: H2LEnv, mapping: MappingConfig | None = None, centre_in_jaws: bool = False) -> None:
         self.mapping = mapping or MappingConfig()
         self.centre_in_jaws = centre_in_jaws
         self.from_above = env.config.mode == "bimanual"
@@ -211,6 +224,27 @@ class RobotRig:
     def pinch(self, grip_open: bool) -> float:
         angle = ROBOT_OPEN_GRIP_RAD if grip_open else self.mapping.pinch.gripper_closed_rad
         return self.mapping.pinch.tip_distance(angle)
+
+
+class LeaningRig(RobotRig):
+    """:class:`RobotRig` whose operator leans in over the first ``LEAN_S`` and turns before each tap: the
+    head follows a path of ``(forward m, 0, yaw rad)`` keyframes, scaled so that the torso (eq. 1) moves
+    forward by ``lean_m`` and turns by the yaws given to :meth:`turn`."""
+
+    def __init__(self, env: H2LEnv, lean_m: float) -> None:
+        super().__init__(env)
+        lean = np.array([lean_m / self.mapping.torso_translation_scale, 0.0, 0.0])
+        self.posture = HandPath().add(0.0, np.zeros(3), False).add(LEAN_S, lean, False)
+
+    def turn(self, yaw: float, start_s: float) -> None:
+        """Turn the torso to ``yaw`` (rad) over ``TORSO_TURN_S`` from ``start_s`` (or once the last turn is done)."""
+        last = self.posture.positions[-1]
+        self.posture.hold(start_s - self.posture.end_s)
+        self.posture.add(TORSO_TURN_S, np.array([last[0], 0.0, yaw / self.mapping.torso_rotation_scale]), False)
+
+    def head(self, t: float) -> np.ndarray:
+        forward, _, yaw = self.posture.at(t)[0]
+        return geometry.make_pose(geometry.rot_z(yaw), np.asarray(ROBOT_HEAD) + np.array([forward, 0.0, 0.0]))
 
 
 class PathOperator(ScriptedOperator):

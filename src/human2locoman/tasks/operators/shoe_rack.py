@@ -17,7 +17,7 @@ reach deep inside), then pokes the toe in, on its protruding half for the last f
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -25,8 +25,11 @@ import numpy as np
 from human2locoman import geometry
 from human2locoman.tasks.base import EpisodePlan, Item, body_position
 from human2locoman.tasks.operators.motion import HandPath, Style
-from human2locoman.tasks.operators.rigs import ROBOT_HEAD, HumanRig, PathOperator, RobotRig
+from human2locoman.tasks.operators.rigs import LEAN_M, HumanRig, LeaningRig, PathOperator
 from human2locoman.tasks.shoe_rack import ShoeRack, body_yaw, footprint_extents
+
+if TYPE_CHECKING:
+    from human2locoman.sim.env import H2LEnv
 
 STANDOFF_M = 0.035
 """How far in front of the contact point a tap starts and ends."""
@@ -67,7 +70,7 @@ class Job:
 class TappingOperator(PathOperator):
     """A :class:`PathOperator` whose one hand's path grows a tap at a time from the simulator's state."""
 
-    def __init__(self, rig: Any, env: Any, task: ShoeRack, hand: str, jobs: list[Job], style: Style, seed: int):
+    def __init__(self, rig: Any, env: H2LEnv, task: ShoeRack, hand: str, jobs: list[Job], style: Style, seed: int):
         self.env, self.task, self.hand, self.jobs = env, task, hand, list(jobs)
         self.rng = np.random.default_rng([seed, 0x5E0])
         self.to_unified = geometry.pose_inverse(env.agent.unified_frame)
@@ -164,19 +167,15 @@ class TappingOperator(PathOperator):
         return np.array([centre[0] + toe[0], centre[1] + toe[1], centre[2]]), direction, float(push), reach
 
 
-LEAN_M = (0.025, 0.035)
-"""LocoMan: the operator leans in (the torso moves forward this much, m, drawn per episode) ..."""
 TORSO_YAW_PER_M = 2.0
 TORSO_YAW_FROM_Y = -0.24
 TORSO_YAW_MAX = 0.25
-"""... and before each tap turns its torso inward by ``TORSO_YAW_PER_M`` rad per metre that the tap lies
+"""LocoMan: before each tap the operator turns its torso inward by ``TORSO_YAW_PER_M`` rad per metre that the tap lies
 inward of ``TORSO_YAW_FROM_Y`` (the right hand's; mirrored for the left), at most ``TORSO_YAW_MAX`` (rad):
 the three-legged robot's gripper reaches the inner part of the rack only with its torso turned, the outer
 part only without."""
 TORSO_YAW_JITTER = 0.03
 """Each episode's operator turns up to this much (rad) more or less."""
-LEAN_S = 1.0
-TURN_S = 0.6
 GRIPPER_GEOMS = ("palm", "fixed_pad", "moving_pad")
 ROBOT_STANDOFF_M = 0.03
 """LocoMan: a poke or a side tap starts and ends this far from its contact."""
@@ -206,28 +205,7 @@ CORNER_GAIN = 1.2
 """A corner poke goes this many times the corner's lead (its x ahead of the toe's middle) further in."""
 
 
-class LeaningRig(RobotRig):
-    """:class:`RobotRig` whose operator leans in over the first ``LEAN_S`` and turns before each tap: the
-    head follows a path of ``(forward m, 0, yaw rad)`` keyframes, scaled so that the torso (eq. 1) moves
-    forward by ``lean_m`` and turns by the yaws given to :meth:`turn`."""
-
-    def __init__(self, env: Any, lean_m: float) -> None:
-        super().__init__(env)
-        lean = np.array([lean_m / self.mapping.torso_translation_scale, 0.0, 0.0])
-        self.posture = HandPath().add(0.0, np.zeros(3), False).add(LEAN_S, lean, False)
-
-    def turn(self, yaw: float, start_s: float) -> None:
-        """Turn the torso to ``yaw`` (rad) over ``TURN_S`` from ``start_s`` (or once the last turn is done)."""
-        last = self.posture.positions[-1]
-        self.posture.hold(start_s - self.posture.end_s)
-        self.posture.add(TURN_S, np.array([last[0], 0.0, yaw / self.mapping.torso_rotation_scale]), False)
-
-    def head(self, t: float) -> np.ndarray:
-        forward, _, yaw = self.posture.at(t)[0]
-        return geometry.make_pose(geometry.rot_z(yaw), np.asarray(ROBOT_HEAD) + np.array([forward, 0.0, 0.0]))
-
-
-def gripper_extent(env: Any, hand: str) -> tuple[np.ndarray, np.ndarray]:
+def gripper_extent(env: H2LEnv, hand: str) -> tuple[np.ndarray, np.ndarray]:
     """``(lo (3,), hi (3,))`` the world-axis box around the closed gripper's collision geoms, relative to the
     hand's grasp point (the eef site), as the gripper is held now."""
     model, data = env.model, env.data
@@ -245,7 +223,7 @@ class PokingOperator(TappingOperator):
     of the toe, looking at the shoe before every tap; between taps it waits in front of the toe."""
 
     def __init__(
-        self, rig: LeaningRig, env: Any, task: ShoeRack, hand: str, jobs: list[Job], style: Style, seed: int
+        self, rig: LeaningRig, env: H2LEnv, task: ShoeRack, hand: str, jobs: list[Job], style: Style, seed: int
     ) -> None:
         super().__init__(rig, env, task, hand, jobs, style, seed)
         self.leaning = rig
@@ -326,7 +304,7 @@ class PokingOperator(TappingOperator):
         return start, start + np.array([ROBOT_STANDOFF_M + push, 0.0, 0.0])
 
 
-def shoe_rack_operator(task: ShoeRack, plan: EpisodePlan, env: Any) -> TappingOperator:
+def shoe_rack_operator(task: ShoeRack, plan: EpisodePlan, env: H2LEnv) -> TappingOperator:
     """The demonstrator of ``plan`` in ``env`` (after ``env.reset`` with the plan's object poses)."""
     shoes, lines = plan.targets["shoes"], plan.targets["line_x"]
     rng = np.random.default_rng([plan.seed, 0x5E1])
