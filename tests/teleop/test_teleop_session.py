@@ -92,7 +92,9 @@ def test_a_recorder_killed_mid_episode_leaves_finished_episodes_valid(tmp_path: 
 
 def test_ctrl_c_says_the_episode_in_progress_is_discarded(tmp_path: Path) -> None:
     out = tmp_path / "episodes"
-    command = [sys.executable, "-m", "human2locoman.cli", *teleop_args(out, "--episodes", "1", "--realtime")]
+    # a 60 s episode: the interrupt lands in it however slowly a loaded machine passes the stderr line on
+    episode = teleop_args(out, "--episodes", "1", "--episode-s", "60", "--realtime")
+    command = [sys.executable, "-m", "human2locoman.cli", *episode]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     assert process.stderr is not None
     lines: list[str] = []
