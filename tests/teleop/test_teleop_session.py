@@ -90,12 +90,19 @@ def test_a_recorder_killed_mid_episode_leaves_finished_episodes_valid(tmp_path: 
     assert check_episode(out / f"episode_{len(finished)}.hdf5") == []
 
 
+def _default_sigint() -> None:
+    """In the child: Ctrl-C's default disposition, whatever the test process inherited (an ignored SIGINT is
+    inherited by a child, and Python then installs no KeyboardInterrupt handler)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_says_the_episode_in_progress_is_discarded(tmp_path: Path) -> None:
     out = tmp_path / "episodes"
     # a 60 s episode: the interrupt lands in it however slowly a loaded machine passes the stderr line on
     episode = teleop_args(out, "--episodes", "1", "--episode-s", "60", "--realtime")
     command = [sys.executable, "-m", "human2locoman.cli", *episode]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=_default_sigint)  # fmt: skip
     assert process.stderr is not None
     lines: list[str] = []
     for line in process.stderr:  # until it starts recording (gesture at 0.5 s), then a little longer
