@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from human2locoman.config import check, check_int
 from human2locoman.errors import ConfigError
 from human2locoman.policy.base import PolicyConfig, require_dropout, require_positive
 
@@ -41,9 +42,8 @@ class HITConfig(PolicyConfig):
         if self.feature_loss_weight < 0:
             raise ConfigError(f"policy.feature_loss_weight must be >= 0, got {self.feature_loss_weight}")
         grid = self.token_grid
-        if grid is not None and not (
-            isinstance(grid, tuple)
-            and len(grid) == 2
-            and all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in grid)
-        ):
-            raise ConfigError(f"policy.token_grid must be two positive integers [rows, columns], got {grid!r}")
+        if grid is not None:
+            shape_ok = isinstance(grid, tuple) and len(grid) == 2
+            check(shape_ok, f"policy.token_grid must be [rows, columns], got {grid!r}")
+            for n in grid:
+                check_int("policy.token_grid", n)

@@ -22,6 +22,23 @@ FORWARD = np.array([1.0, 0.0, 0.0])
 """The unified frame's up and forward (unit)."""
 
 
+def later(times: list[float], duration_s: float) -> float:
+    """The time of a keyframe ``duration_s`` (at least 0) after the last of ``times`` (after 0 if none)."""
+    return (times[-1] if times else 0.0) + max(duration_s, 0.0)
+
+
+def eased_segment(times: list[float], t: float) -> tuple[int, float]:
+    """Where ``t`` falls among keyframe ``times`` (increasing): ``k``, the first keyframe after ``t`` (0 before the
+    first, ``len(times)`` from the last on), and between keyframes ``k - 1`` and ``k`` the smoothstep-eased fraction
+    of the way (0 outside them)."""
+    k = int(np.searchsorted(times, t, side="right"))
+    if k == 0 or k >= len(times):
+        return k, 0.0
+    span = times[k] - times[k - 1]
+    s = (t - times[k - 1]) / span if span > 0 else 1.0
+    return k, s * s * (3.0 - 2.0 * s)
+
+
 @dataclass(frozen=True)
 class Style:
     """One demonstrator's manner for an episode (all drawn by :meth:`draw`)."""
@@ -78,8 +95,7 @@ class HandPath:
 
     def add(self, duration_s: float, position: np.ndarray, grip_open: bool) -> HandPath:
         """Append a keyframe reached ``duration_s`` after the previous one (the first one is at time ``duration_s``)."""
-        start = self.times[-1] if self.times else 0.0
-        self.times.append(start + max(duration_s, 0.0))
+        self.times.append(later(self.times, duration_s))
         self.positions.append(np.asarray(position, dtype=np.float64).copy())
         self.grips.append(bool(grip_open))
         return self
@@ -96,14 +112,11 @@ class HandPath:
         """Position ``(3,)`` and grip (True = open) at time ``t``."""
         if not self.times:
             raise ConfigError("a hand path needs at least one keyframe")
-        k = int(np.searchsorted(self.times, t, side="right"))
+        k, s = eased_segment(self.times, t)
         if k == 0:
             return self.positions[0].copy(), self.grips[0]
         if k >= len(self.times):
             return self.positions[-1].copy(), self.grips[-1]
-        span = self.times[k] - self.times[k - 1]
-        s = (t - self.times[k - 1]) / span if span > 0 else 1.0
-        s = s * s * (3.0 - 2.0 * s)
         position = self.positions[k - 1] + s * (self.positions[k] - self.positions[k - 1])
         return position, self.grips[k]
 
@@ -119,21 +132,18 @@ class TiltPath:
 
     def add(self, duration_s: float, angle: float) -> TiltPath:
         """Reach ``angle`` ``duration_s`` after the previous keyframe (the first one is at time ``duration_s``)."""
-        start = self.times[-1] if self.times else 0.0
-        self.times.append(start + max(duration_s, 0.0))
+        self.times.append(later(self.times, duration_s))
         self.angles.append(float(angle))
         return self
 
     def at(self, t: float) -> float:
         """The roll (rad) at time ``t``."""
-        k = int(np.searchsorted(self.times, t, side="right"))
+        k, s = eased_segment(self.times, t)
         if k == 0:
             return 0.0
         if k >= len(self.times):
             return self.angles[-1]
-        span = self.times[k] - self.times[k - 1]
-        s = (t - self.times[k - 1]) / span if span > 0 else 1.0
-        return self.angles[k - 1] + s * s * (3.0 - 2.0 * s) * (self.angles[k] - self.angles[k - 1])
+        return self.angles[k - 1] + s * (self.angles[k] - self.angles[k - 1])
 
     def rotation(self, t: float) -> np.ndarray:
         """``(3, 3)`` the roll at ``t`` as a rotation about ``axis``."""
