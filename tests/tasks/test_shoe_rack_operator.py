@@ -11,7 +11,7 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from human2locoman.tasks.collect import CollectConfig, Demonstrator
-from human2locoman.tasks.operators.shoe_rack import LeaningRig
+from human2locoman.tasks.operators.rigs import LeaningRig
 
 HUMAN_SEEDS, HUMAN_AT_LEAST = (0, 1, 2, 3, 4, 5), 5
 """The human's bimanual demonstrations must succeed on at least 5 of seeds 0-5. Measured with the loop of ``h2l

@@ -23,7 +23,7 @@ OPERATORS: Registry[tuple[str, Body], Operator] = Registry(
         ("toy_collection", "human"): f"{__name__}.toy_collection:toy_collection_operator",
         ("toy_collection", "locoman"): f"{__name__}.toy_collection:toy_collection_operator",
         ("shoe_rack", "human"): f"{__name__}.shoe_rack:shoe_rack_operator",
-        ("shoe_rack", "locoman"): f"{__name__}.shoe_rack:shoe_rack_operator",
+        ("shoe_rack", "locoman"): f"{__name__}.shoe_rack_robot:shoe_rack_robot_operator",
         ("pouring", "human"): f"{__name__}.pouring:pouring_operator",
         ("pouring", "locoman"): f"{__name__}.pouring_robot:robot_pouring_operator",
         ("scooping", "human"): f"{__name__}.scooping:scooping_operator",

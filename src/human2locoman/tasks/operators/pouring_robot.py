@@ -18,7 +18,7 @@ on the path (eq. 1 maps the wrist's rotation relative to its reset onto the grip
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -195,7 +195,7 @@ class PouringOperator(PathOperator):
         self._keyframes = (len(moves.paths[pour.hand].times), len(moves.rolls[pour.hand].times))
         self._replanned = False
 
-    def wrist_pose(self, hand: Any, t: float) -> np.ndarray:
+    def wrist_pose(self, hand: str, t: float) -> np.ndarray:
         if not self._replanned and t >= self.replan_s:
             self._replan()
         return super().wrist_pose(hand, t)

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -225,7 +225,12 @@ def scooping_operator(task: Scooping, plan: EpisodePlan, env: H2LEnv) -> PathOpe
 
 
 def _plan_path(
-    path: ToolPath, task: Scooping, plan: EpisodePlan, rng: np.random.Generator, style: Style, unified: Any
+    path: ToolPath,
+    task: Scooping,
+    plan: EpisodePlan,
+    rng: np.random.Generator,
+    style: Style,
+    unified: Callable[[np.ndarray], np.ndarray],
 ) -> None:
     """Keyframe ``path`` (unified frame) from its start: the whole demonstration."""
     shovel = plan.targets["shovel"]

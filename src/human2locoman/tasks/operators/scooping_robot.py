@@ -11,8 +11,9 @@ pose of the tool is a turn of the gripper about its grasp point (:class:`Gripper
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import partial
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -109,7 +110,7 @@ def _plan_path(
     plan: EpisodePlan,
     rng: np.random.Generator,
     style: Style,
-    unified: Any,
+    unified: Callable[[np.ndarray], np.ndarray],
 ) -> None:
     """Keyframe ``path`` (world points through ``unified``) from its start: the whole demonstration."""
     shovel, clump = plan.targets["shovel"], plan.targets["litter"]
