@@ -7,7 +7,15 @@ from dataclasses import replace
 import pytest
 
 from human2locoman.errors import ConfigError
-from human2locoman.experiment.plan import ABLATION_METHODS, MAIN_METHODS, PLANS, ExperimentPlan, Method, get_plan
+from human2locoman.experiment.plan import (
+    ABLATION_METHODS,
+    MAIN_METHODS,
+    PAPER_DATA,
+    PLANS,
+    ExperimentPlan,
+    Method,
+    get_plan,
+)
 from human2locoman.experiment.run import training_preset
 from human2locoman.training.config import train_config
 
@@ -34,6 +42,8 @@ def test_presets_are_valid_and_grow_from_smoke_to_full() -> None:
         {"train_steps": 0},
         {"rollouts": 0, "ood_rollouts": 0},
         {"workers": 0},
+        {"paper_human_fraction": 0.0},
+        {"paper_human_fraction": 1.5},
     ],
 )
 def test_plan_rejects_bad_settings(change: dict) -> None:
@@ -47,6 +57,25 @@ def test_ablation_adds_hpt_and_mxt_agg_once() -> None:
     assert plan.with_ablation().methods == plan.methods
     assert [m.label for m in ABLATION_METHODS] == ["HPT-Scratch", "HPT-Pretrained", "MXT-Agg-Scratch",
                                                    "MXT-Agg-Pretrained"]  # fmt: skip
+
+
+@pytest.mark.parametrize(("task", "mode"), [("toy_collection", "unimanual-left"), ("toy_collection", "bimanual"),
+                                           ("shoe_rack", "unimanual-right"), ("shoe_rack", "bimanual"),
+                                           ("scooping", "unimanual-right"), ("pouring", "bimanual")])  # fmt: skip
+def test_quick_and_full_take_each_tasks_robot_sets_and_scaled_human_data_from_the_paper(task: str, mode: str) -> None:
+    paper = PAPER_DATA[task, "bimanual" if mode == "bimanual" else "unimanual"]
+    quick, full = get_plan("quick", task=task, mode=mode), get_plan("full", task=task, mode=mode, ablation=True)
+    assert quick.robot_sets == full.robot_sets == paper.robot_sets
+    assert full.human_episodes == paper.human_episodes and quick.human_episodes == round(paper.human_episodes / 3)
+    assert full.methods == MAIN_METHODS + ABLATION_METHODS
+    # the fixed-size presets keep their own sizes for every task
+    for name in ("smoke", "demo", "demo-smoke"):
+        assert get_plan(name, task=task, mode=mode) == PLANS[name]
+
+
+def test_a_pair_the_paper_did_not_run_keeps_the_presets_sizes() -> None:
+    assert get_plan("quick", task="pouring", mode="unimanual-right") == PLANS["quick"]
+    assert len(PAPER_DATA) == 6 and get_plan("quick", task="toy_collection", mode="unimanual-right") == PLANS["quick"]
 
 
 def test_unknown_preset_is_a_config_error() -> None:

@@ -47,7 +47,7 @@ def run_command(args: argparse.Namespace) -> int:
     out = args.out or Path("runs") / f"experiment-{args.task}-{args.mode}"
     with outdir.claim(out):  # resumable: finished stages are skipped, a finished evaluation kept (run.py)
         load_config(args.task, None)  # an unknown task fails here, in one line
-        plan = get_plan(args.preset, ablation=args.ablation)
+        plan = get_plan(args.preset, task=args.task, mode=args.mode, ablation=args.ablation)
         experiment = Experiment(plan, args.task, args.mode, out, args.seed, not args.no_progress, args.overwrite,
                                 args.rerun)  # fmt: skip
         log_outputs(out, run_experiment(experiment))

@@ -3,7 +3,8 @@
 An experiment (the paper's Table II) trains every :class:`Method` on every robot-set size and evaluates
 each on in- and out-of-distribution objects. ``smoke`` runs in seconds (tests), ``demo`` is the smallest
 complete loop (``h2l demo``; ``demo-smoke`` for its tests), ``quick`` is the CPU recipe
-(``docs/cpu-recipe.md``) at the paper's TC-Uni robot-set sizes, ``full`` is the paper's sizes for a GPU.
+(``docs/cpu-recipe.md``) at each task's robot-set sizes from the paper and a third of its human data, ``full`` is
+the paper's sizes for a GPU.
 """
 
 from __future__ import annotations
@@ -37,6 +38,31 @@ class Method:
         return "hit" if self.model == "hit" else f"{self.model}-{'pretrained' if self.pretrained else 'scratch'}"
 
 
+@dataclass(frozen=True)
+class PaperData:
+    """One task's data in the paper: its human trajectories (Table I) and its smaller and larger robot training
+    sets (Table II's footnote)."""
+
+    human_episodes: int
+    robot_sets: tuple[int, int]
+
+
+PAPER_DATA = {
+    ("toy_collection", "unimanual"): PaperData(300, (20, 40)),
+    ("toy_collection", "bimanual"): PaperData(315, (30, 60)),
+    ("shoe_rack", "unimanual"): PaperData(240, (40, 80)),
+    ("shoe_rack", "bimanual"): PaperData(200, (40, 80)),
+    ("scooping", "unimanual"): PaperData(340, (30, 60)),
+    ("pouring", "bimanual"): PaperData(210, (30, 60)),
+}
+"""``(task, "unimanual" | "bimanual")`` -> :class:`PaperData`: TC-Uni, TC-Bi, SO-Uni, SO-Bi, Scoop-Uni, Pour-Bi."""
+
+
+def paper_data(task: str, mode: str) -> PaperData | None:
+    """The paper's data of ``task`` in ``mode`` (either hand of a unimanual mode); None for a pair it did not run."""
+    return PAPER_DATA.get((task, "bimanual" if mode == "bimanual" else "unimanual"))
+
+
 MAIN_METHODS = (Method("hit"), Method("mxt"), Method("mxt", pretrained=True))
 ABLATION_METHODS = (
     Method("hpt"),
@@ -62,7 +88,9 @@ class ExperimentPlan:
     rollouts' re-planning interval in steps (None: each checkpoint's own, ``replan_every_of``);
     ``select_rollouts``: each robot-data run keeps a checkpoint every ``checkpoint_every`` steps and the one
     evaluated is the most successful in that many rollouts of the ``select`` split (``evaluation.selection``;
-    0: the last checkpoint).
+    0: the last checkpoint); ``paper_human_fraction``: None keeps ``human_episodes`` and ``robot_sets`` for every
+    task, a fraction takes a task's robot-set sizes from the paper and that fraction of its human trajectories
+    (:data:`PAPER_DATA`, :meth:`for_task`).
     """
 
     name: str
@@ -84,6 +112,7 @@ class ExperimentPlan:
     robot_action_noise: float = 0.0
     replan_every: int | None = None
     select_rollouts: int = 0
+    paper_human_fraction: float | None = None
 
     def __post_init__(self) -> None:
         if self.human_episodes < 2:
@@ -119,6 +148,18 @@ class ExperimentPlan:
             raise ConfigError(f"experiment plan {self.name}: select_rollouts must be >= 0")
         if self.videos < 0 or self.workers < 1:
             raise ConfigError(f"experiment plan {self.name}: videos must be >= 0 and workers >= 1")
+        fraction = self.paper_human_fraction
+        if fraction is not None and not 0.0 < fraction <= 1.0:
+            raise ConfigError(f"experiment plan {self.name}: paper_human_fraction must be in (0, 1], got {fraction}")
+
+    def for_task(self, task: str, mode: str) -> ExperimentPlan:
+        """The plan sized for ``task`` in ``mode``: the paper's robot sets and a ``paper_human_fraction`` of its
+        human trajectories where the plan says so and the paper ran the pair; else this plan unchanged."""
+        data = paper_data(task, mode)
+        if self.paper_human_fraction is None or data is None:
+            return self
+        human = max(2, round(self.paper_human_fraction * data.human_episodes))
+        return replace(self, human_episodes=human, robot_sets=data.robot_sets)
 
     @property
     def needs_human(self) -> bool:
@@ -150,6 +191,7 @@ class ExperimentPlan:
             "robot_action_noise": self.robot_action_noise,
             "replan_every": self.replan_every,
             "select_rollouts": self.select_rollouts,
+            "paper_human_fraction": self.paper_human_fraction,
         }
 
 
@@ -170,20 +212,23 @@ PLANS = {
     "quick": ExperimentPlan(
         "quick", human_episodes=100, robot_sets=(20, 40), training="quick", train_steps=2000, rollouts=24,
         ood_rollouts=12, max_steps=360, videos=2, workers=2, lr_scale=6.0, robot_action_noise=0.01,
-        select_rollouts=8,
+        select_rollouts=8, paper_human_fraction=1 / 3,
     ),
     "full": ExperimentPlan(
         "full", human_episodes=300, robot_sets=(20, 40), training="full", rollouts=24, ood_rollouts=12,
-        max_steps=600, fps=60.0, videos=3, workers=8, full_resolution=True,
+        max_steps=600, fps=60.0, videos=3, workers=8, full_resolution=True, paper_human_fraction=1.0,
     ),
 }  # fmt: skip
 
 
-def get_plan(name: str, *, ablation: bool = False) -> ExperimentPlan:
-    """The preset ``name`` (a key of ``PLANS``), with the ablation methods if asked."""
+def get_plan(name: str, *, task: str | None = None, mode: str | None = None, ablation: bool = False) -> ExperimentPlan:
+    """The preset ``name`` (a key of ``PLANS``), sized for ``task`` in ``mode`` when both are given
+    (:meth:`ExperimentPlan.for_task`), with the ablation methods if asked."""
     if name not in PLANS:
         raise ConfigError(f"--preset must be one of {', '.join(PLANS)}, got {name!r}")
     plan = PLANS[name]
+    if task is not None and mode is not None:
+        plan = plan.for_task(task, mode)
     return plan.with_ablation() if ablation else plan
 
 
