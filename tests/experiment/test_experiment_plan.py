@@ -7,10 +7,10 @@ from dataclasses import replace
 import pytest
 
 from human2locoman.errors import ConfigError
+from human2locoman.experiment.paper import PAPER_TASKS, paper_task
 from human2locoman.experiment.plan import (
     ABLATION_METHODS,
     MAIN_METHODS,
-    PAPER_DATA,
     PLANS,
     ExperimentPlan,
     Method,
@@ -59,11 +59,10 @@ def test_ablation_adds_hpt_and_mxt_agg_once() -> None:
                                                    "MXT-Agg-Pretrained"]  # fmt: skip
 
 
-@pytest.mark.parametrize(("task", "mode"), [("toy_collection", "unimanual-left"), ("toy_collection", "bimanual"),
-                                           ("shoe_rack", "unimanual-right"), ("shoe_rack", "bimanual"),
-                                           ("scooping", "unimanual-right"), ("pouring", "bimanual")])  # fmt: skip
+@pytest.mark.parametrize(("task", "mode"), [(t.task, t.mode) for t in PAPER_TASKS] + [("shoe_rack", "unimanual-left")])
 def test_quick_and_full_take_each_tasks_robot_sets_and_scaled_human_data_from_the_paper(task: str, mode: str) -> None:
-    paper = PAPER_DATA[task, "bimanual" if mode == "bimanual" else "unimanual"]
+    paper = paper_task(task, mode)
+    assert paper is not None and paper.task == task
     quick, full = get_plan("quick", task=task, mode=mode), get_plan("full", task=task, mode=mode, ablation=True)
     assert quick.robot_sets == full.robot_sets == paper.robot_sets
     assert full.human_episodes == paper.human_episodes and quick.human_episodes == round(paper.human_episodes / 3)
@@ -75,7 +74,7 @@ def test_quick_and_full_take_each_tasks_robot_sets_and_scaled_human_data_from_th
 
 def test_a_pair_the_paper_did_not_run_keeps_the_presets_sizes() -> None:
     assert get_plan("quick", task="pouring", mode="unimanual-right") == PLANS["quick"]
-    assert len(PAPER_DATA) == 6 and get_plan("quick", task="toy_collection", mode="unimanual-right") == PLANS["quick"]
+    assert len(PAPER_TASKS) == 6 and get_plan("quick", task="toy_collection", mode="unimanual-right") == PLANS["quick"]
 
 
 def test_unknown_preset_is_a_config_error() -> None:

@@ -9,6 +9,7 @@ from typing import Any
 
 from human2locoman import outdir
 from human2locoman.contract import MODES
+from human2locoman.errors import ConfigError
 from human2locoman.experiment.plan import PLANS
 
 LOG = logging.getLogger(__name__)
@@ -24,10 +25,18 @@ def register(subparsers: Any) -> None:
         "robot set, evaluate them in and out of distribution and write a Table II report with plots into --out. "
         "A rerun skips the stages whose outputs exist.",
     )
-    parser.add_argument("--task", default="toy_collection", help="task name (default: toy_collection)")
-    parser.add_argument("--mode", default="unimanual-right", choices=MODES, help="operation mode")
+    parser.add_argument("--task", default=None, help="task name (default: toy_collection)")
+    parser.add_argument("--mode", default=None, choices=MODES, help="operation mode (default: unimanual-right)")
+    parser.add_argument(
+        "--all", action="store_true",
+        help="the paper's six tasks (TC-Uni, TC-Bi, SO-Uni, SO-Bi, Scoop-Uni, Pour-Bi), each in --out/<task>, "
+        "and one Table II summary, --out/table2.md",
+    )  # fmt: skip
     parser.add_argument("--preset", default="quick", choices=sorted(PLANS), help="experiment size (default: quick)")
-    parser.add_argument("--out", type=Path, default=None, help="output folder (default: runs/experiment-TASK-MODE)")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output folder (default: runs/experiment-TASK-MODE, with --all "
+        "runs/experiment-all)"
+    )  # fmt: skip
     parser.add_argument("--ablation", action="store_true", help="also HPT and MXT-Agg, scratch and pretrained")
     parser.add_argument(
         "--overwrite", action="store_true", help="redo the evaluation of an earlier run of another plan in --out"
@@ -40,10 +49,13 @@ def register(subparsers: Any) -> None:
 
 def run_command(args: argparse.Namespace) -> int:
     quiet_logs()
+    if args.all:
+        return run_all(args)
     from human2locoman.experiment.plan import get_plan
     from human2locoman.experiment.run import Experiment, run_experiment
     from human2locoman.tasks.registry import load_config
 
+    args.task, args.mode = args.task or "toy_collection", args.mode or "unimanual-right"
     out = args.out or Path("runs") / f"experiment-{args.task}-{args.mode}"
     with outdir.claim(out):  # resumable: finished stages are skipped, a finished evaluation kept (run.py)
         load_config(args.task, None)  # an unknown task fails here, in one line
@@ -51,6 +63,23 @@ def run_command(args: argparse.Namespace) -> int:
         experiment = Experiment(plan, args.task, args.mode, out, args.seed, not args.no_progress, args.overwrite,
                                 args.rerun)  # fmt: skip
         log_outputs(out, run_experiment(experiment))
+    return 0
+
+
+def run_all(args: argparse.Namespace) -> int:
+    """Every task of the paper into ``--out`` (resumable task by task, stage by stage) and the summary."""
+    from human2locoman.experiment.suite import run_suite, suite
+
+    if args.task is not None or args.mode is not None:
+        raise ConfigError("--all runs every task of the paper in its own mode: leave out --task and --mode")
+    out = args.out or Path("runs") / "experiment-all"
+    with outdir.claim(out):
+        experiments = suite(args.preset, out, ablation=args.ablation, seed=args.seed, progress=not args.no_progress,
+                            overwrite=args.overwrite, rerun=args.rerun)  # fmt: skip
+        summary = run_suite(experiments, out)
+    for experiment in experiments:
+        LOG.info("report:  %s", experiment.out / "report.md")
+    LOG.info("summary: %s", summary)
     return 0
 
 

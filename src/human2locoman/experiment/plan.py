@@ -14,6 +14,7 @@ from typing import Any, Literal
 
 from human2locoman.contract import MODES
 from human2locoman.errors import ConfigError
+from human2locoman.experiment.paper import paper_task
 
 Training = Literal["smoke", "quick", "full"]
 
@@ -36,31 +37,6 @@ class Method:
     def key(self) -> str:
         """A file-system name: ``hit``, ``mxt-scratch``, ``mxt-pretrained``, ..."""
         return "hit" if self.model == "hit" else f"{self.model}-{'pretrained' if self.pretrained else 'scratch'}"
-
-
-@dataclass(frozen=True)
-class PaperData:
-    """One task's data in the paper: its human trajectories (Table I) and its smaller and larger robot training
-    sets (Table II's footnote)."""
-
-    human_episodes: int
-    robot_sets: tuple[int, int]
-
-
-PAPER_DATA = {
-    ("toy_collection", "unimanual"): PaperData(300, (20, 40)),
-    ("toy_collection", "bimanual"): PaperData(315, (30, 60)),
-    ("shoe_rack", "unimanual"): PaperData(240, (40, 80)),
-    ("shoe_rack", "bimanual"): PaperData(200, (40, 80)),
-    ("scooping", "unimanual"): PaperData(340, (30, 60)),
-    ("pouring", "bimanual"): PaperData(210, (30, 60)),
-}
-"""``(task, "unimanual" | "bimanual")`` -> :class:`PaperData`: TC-Uni, TC-Bi, SO-Uni, SO-Bi, Scoop-Uni, Pour-Bi."""
-
-
-def paper_data(task: str, mode: str) -> PaperData | None:
-    """The paper's data of ``task`` in ``mode`` (either hand of a unimanual mode); None for a pair it did not run."""
-    return PAPER_DATA.get((task, "bimanual" if mode == "bimanual" else "unimanual"))
 
 
 MAIN_METHODS = (Method("hit"), Method("mxt"), Method("mxt", pretrained=True))
@@ -90,7 +66,7 @@ class ExperimentPlan:
     evaluated is the most successful in that many rollouts of the ``select`` split (``evaluation.selection``;
     0: the last checkpoint); ``paper_human_fraction``: None keeps ``human_episodes`` and ``robot_sets`` for every
     task, a fraction takes a task's robot-set sizes from the paper and that fraction of its human trajectories
-    (:data:`PAPER_DATA`, :meth:`for_task`).
+    (:data:`.paper.PAPER_TASKS`, :meth:`for_task`).
     """
 
     name: str
@@ -155,7 +131,7 @@ class ExperimentPlan:
     def for_task(self, task: str, mode: str) -> ExperimentPlan:
         """The plan sized for ``task`` in ``mode``: the paper's robot sets and a ``paper_human_fraction`` of its
         human trajectories where the plan says so and the paper ran the pair; else this plan unchanged."""
-        data = paper_data(task, mode)
+        data = paper_task(task, mode)
         if self.paper_human_fraction is None or data is None:
             return self
         human = max(2, round(self.paper_human_fraction * data.human_episodes))
