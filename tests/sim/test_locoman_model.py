@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from human2locoman.control.modes import MODES
+from human2locoman.sim.cameras import STEREO_CAMERAS, WRIST_CAMERAS
 from human2locoman.sim.robot import (
     ACTUATOR_NAMES,
     EEF_SITES,
@@ -16,10 +17,8 @@ from human2locoman.sim.robot import (
     GRIPPER_ACTUATORS,
     GRIPPER_JOINTS,
     KNEE_SITES,
-    MAIN_CAMERAS,
     SCENE_XML,
     TOTAL_MASS,
-    WRIST_CAMERAS,
     LocoManRobot,
     robot_layout,
 )
@@ -86,19 +85,19 @@ def test_names_actuators_and_integrator(model: mujoco.MjModel) -> None:
 
 
 def test_stereo_main_camera_and_wrist_cameras(model: mujoco.MjModel) -> None:
-    left, right = (model.camera(n) for n in MAIN_CAMERAS)
+    left, right = (model.camera(n) for n in STEREO_CAMERAS)
     assert np.linalg.norm(left.pos - right.pos) == pytest.approx(0.06)
     expected = math.degrees(2.0 * math.atan(math.tan(math.radians(60.0)) * 480.0 / 640.0))
     assert left.fovy[0] == pytest.approx(expected, abs=0.05)
     assert right.fovy[0] == pytest.approx(expected, abs=0.05)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
-    for name in MAIN_CAMERAS:
+    for name in STEREO_CAMERAS:
         optical_axis = -data.cam(name).xmat.reshape(3, 3)[:, 2]
         np.testing.assert_allclose(
             optical_axis, [math.cos(math.radians(40)), 0.0, -math.sin(math.radians(40))], atol=2e-3
         )
-    for name in WRIST_CAMERAS:
+    for name in WRIST_CAMERAS.values():
         assert model.body(model.camera(name).bodyid[0]).name.endswith("_gripper")
 
 

@@ -41,8 +41,6 @@ TRUNK_SITE = "trunk"
 FOOT_SITES = tuple(f"{leg}_foot" for leg in LEGS)
 KNEE_SITES = tuple(f"{leg}_knee" for leg in LEGS)
 EEF_SITES = ("right_eef", "left_eef")
-MAIN_CAMERAS = ("main_left", "main_right")
-WRIST_CAMERAS = ("right_wrist", "left_wrist")
 
 TOTAL_MASS = 13.28
 
