@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +40,11 @@ def register(subparsers: Any) -> None:
     )  # fmt: skip
     parser.add_argument("--ablation", action="store_true", help="also HPT and MXT-Agg, scratch and pretrained")
     parser.add_argument(
+        "--human-shares", type=_shares, default=(), metavar="S[,S...]",
+        help="the data scaling: each pretrained method again, pretrained on these fractions of the human set (in "
+        "(0, 1), e.g. 0.25,0.5) and finetuned on the largest robot set",
+    )  # fmt: skip
+    parser.add_argument(
         "--overwrite", action="store_true", help="redo the evaluation of an earlier run of another plan in --out"
     )
     parser.add_argument("--seed", type=int, default=0, help="base seed of data, training and rollouts (default: 0)")
@@ -59,19 +65,30 @@ def run_command(args: argparse.Namespace) -> int:
     out = args.out or Path("runs") / f"experiment-{args.task}-{args.mode}"
     with outdir.claim(out):  # resumable: finished stages are skipped, a finished evaluation kept (run.py)
         load_config(args.task, None)  # an unknown task fails here, in one line
-        plan = get_plan(args.preset, task=args.task, mode=args.mode, ablation=args.ablation)
+        plan = replace(get_plan(args.preset, task=args.task, mode=args.mode, ablation=args.ablation),
+                       human_shares=args.human_shares)  # fmt: skip
         experiment = Experiment(plan, args.task, args.mode, out, args.seed, not args.no_progress, args.overwrite,
                                 args.rerun)  # fmt: skip
         log_outputs(out, run_experiment(experiment))
     return 0
 
 
+def _shares(text: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected fractions such as 0.25,0.5, got {text!r}") from None
+
+
 def run_all(args: argparse.Namespace) -> int:
     """Every task of the paper into ``--out`` (resumable task by task, stage by stage) and the summary."""
     from human2locoman.experiment.suite import run_suite, suite
 
-    if args.task is not None or args.mode is not None:
-        raise ConfigError("--all runs every task of the paper in its own mode: leave out --task and --mode")
+    if args.task is not None or args.mode is not None or args.human_shares:
+        raise ConfigError(
+            "--all runs every task of the paper in its own mode: leave out --task and --mode (and --human-shares, "
+            "the data scaling of one task's experiment)"
+        )
     out = args.out or Path("runs") / "experiment-all"
     with outdir.claim(out):
         experiments = suite(args.preset, out, ablation=args.ablation, seed=args.seed, progress=not args.no_progress,

@@ -5,8 +5,10 @@ Layout of ``out``::
     plan.json                 the plan, task, mode and seed (a rerun must match its data settings)
     stages.jsonl              one line per stage and run: ``{"stage", "status": "ran" | "skipped", "seconds"}``
     data/human/               scripted human demonstrations (``tasks.collect``; resumes by its own log)
+    data/human-<pct>/         with ``human_shares``: hard links to the first pct % of the human set
     data/robot/               the largest robot set; ``data/robot-<n>/`` hard links to its first n episodes
-    runs/<model>-pretrain/    pretraining on the human data (one per model, shared by every robot set)
+    runs/<model>-pretrain/    pretraining on the human data (one per model, shared by every robot set);
+                              ``runs/<model>-pretrain-h<pct>/`` on a share of it (``human_shares``)
     runs/<method>-<n>/        each method on each robot set: checkpoints, TensorBoard, ``result.json``, with
                               ``select_rollouts`` the checkpoint chosen by rollouts (``selection.json``)
     eval/                     ``eval.json``, ``summary.md``, ``substeps.png``, ``videos/`` (``evaluation``)

@@ -21,22 +21,46 @@ Training = Literal["smoke", "quick", "full"]
 
 @dataclass(frozen=True)
 class Method:
-    """One row group of the table: ``model`` (a policy registry name) from scratch or pretrained on human data."""
+    """One row group of the table: ``model`` (a policy registry name) from scratch or pretrained on human data;
+    ``human_share``: the fraction of the human set its pretraining saw (the data-scaling runs; 1 = all)."""
 
     model: str
     pretrained: bool = False
+    human_share: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.human_share <= 1.0 or (self.human_share < 1.0 and not self.pretrained):
+            raise ConfigError(f"method {self.model}: human_share must be in (0, 1], and below 1 only pretrained")
+
+    @property
+    def percent(self) -> int:
+        """``human_share`` in whole percent."""
+        return round(100 * self.human_share)
 
     @property
     def label(self) -> str:
         names = {"mxt": "MXT", "hit": "HIT", "hpt": "HPT", "mxt_agg": "MXT-Agg"}
         if self.model == "hit":
             return "HIT"
-        return f"{names[self.model]}-{'Pretrained' if self.pretrained else 'Scratch'}"
+        label = f"{names[self.model]}-{'Pretrained' if self.pretrained else 'Scratch'}"
+        return label if self.human_share == 1.0 else f"{label} ({self.percent} % human)"
 
     @property
     def key(self) -> str:
-        """A file-system name: ``hit``, ``mxt-scratch``, ``mxt-pretrained``, ..."""
-        return "hit" if self.model == "hit" else f"{self.model}-{'pretrained' if self.pretrained else 'scratch'}"
+        """A file-system name: ``hit``, ``mxt-scratch``, ``mxt-pretrained``, ``mxt-pretrained-h25``, ..."""
+        if self.model == "hit":
+            return "hit"
+        key = f"{self.model}-{'pretrained' if self.pretrained else 'scratch'}"
+        return key if self.human_share == 1.0 else f"{key}-h{self.percent}"
+
+    @classmethod
+    def from_key(cls, key: str) -> Method:
+        """The method whose :attr:`key` is ``key``."""
+        model, _, kind = key.partition("-")
+        kind, _, share = kind.partition("-h")
+        if key == "hit":
+            return cls("hit")
+        return cls(model, pretrained=kind == "pretrained", human_share=int(share) / 100 if share else 1.0)
 
 
 MAIN_METHODS = (Method("hit"), Method("mxt"), Method("mxt", pretrained=True))
@@ -66,7 +90,8 @@ class ExperimentPlan:
     evaluated is the most successful in that many rollouts of the ``select`` split (``evaluation.selection``;
     0: the last checkpoint); ``paper_human_fraction``: None keeps ``human_episodes`` and ``robot_sets`` for every
     task, a fraction takes a task's robot-set sizes from the paper and that fraction of its human trajectories
-    (:data:`.paper.PAPER_TASKS`, :meth:`for_task`).
+    (:data:`.paper.PAPER_TASKS`, :meth:`for_task`); ``human_shares``: fractions of the human set on which each
+    pretrained method is pretrained again and finetuned on the largest robot set (:attr:`scaling_methods`).
     """
 
     name: str
@@ -89,6 +114,7 @@ class ExperimentPlan:
     replan_every: int | None = None
     select_rollouts: int = 0
     paper_human_fraction: float | None = None
+    human_shares: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if self.human_episodes < 2:
@@ -124,6 +150,11 @@ class ExperimentPlan:
             raise ConfigError(f"experiment plan {self.name}: select_rollouts must be >= 0")
         if self.videos < 0 or self.workers < 1:
             raise ConfigError(f"experiment plan {self.name}: videos must be >= 0 and workers >= 1")
+        shares = self.human_shares
+        if shares and (list(shares) != sorted(set(shares)) or not 0.0 < shares[0] <= shares[-1] < 1.0):
+            raise ConfigError(f"experiment plan {self.name}: human_shares must be increasing in (0, 1), got {shares}")
+        if shares and not self.needs_human:
+            raise ConfigError(f"experiment plan {self.name}: human_shares need a pretrained method")
         fraction = self.paper_human_fraction
         if fraction is not None and not 0.0 < fraction <= 1.0:
             raise ConfigError(f"experiment plan {self.name}: paper_human_fraction must be in (0, 1], got {fraction}")
@@ -140,6 +171,12 @@ class ExperimentPlan:
     @property
     def needs_human(self) -> bool:
         return any(m.pretrained for m in self.methods)
+
+    @property
+    def scaling_methods(self) -> tuple[Method, ...]:
+        """Each pretrained method again for each of ``human_shares`` (the paper's data-scaling figure), trained
+        on the largest robot set."""
+        return tuple(replace(m, human_share=s) for m in self.methods if m.pretrained for s in self.human_shares)
 
     def with_ablation(self) -> ExperimentPlan:
         """The plan plus HPT and MXT-Agg, each from scratch and pretrained (the paper's ablation)."""
@@ -168,6 +205,7 @@ class ExperimentPlan:
             "replan_every": self.replan_every,
             "select_rollouts": self.select_rollouts,
             "paper_human_fraction": self.paper_human_fraction,
+            "human_shares": list(self.human_shares),
         }
 
 

@@ -4,11 +4,13 @@ columns = SR / TS in- and out-of-distribution), the pretraining verdict, and the
 per-substep success (``eval/substeps.png``, from ``evaluation``), validation-loss curves
 (``validation_loss.png``), best validation loss against robot-set size (``best_validation_loss.png``) and,
 where checkpoints were chosen by rollouts (``runs/*/selection.json``), success against training steps
-(``learning_curve.png``)."""
+(``learning_curve.png``), and with data-scaling runs (``human_shares``) success against the share of the human set
+(``human_scaling.png``)."""
 
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +25,7 @@ REPORT_FILE = "report.md"
 CURVES_FILE = "validation_loss.png"
 BEST_FILE = "best_validation_loss.png"
 LEARNING_FILE = "learning_curve.png"
+SCALING_FILE = "human_scaling.png"
 
 
 def _read_json(path: Path) -> Any:
@@ -32,11 +35,6 @@ def _read_json(path: Path) -> Any:
         raise DataError(path, "missing; run the experiment's earlier stages first") from None
     except json.JSONDecodeError as exc:
         raise DataError(path, f"not JSON ({exc.msg}, line {exc.lineno})") from None
-
-
-def _method(key: str) -> Method:
-    model, _, kind = key.rpartition("-")
-    return Method("hit") if key == "hit" else Method(model, pretrained=kind == "pretrained")
 
 
 def _rate(split: dict[str, Any]) -> str:
@@ -52,23 +50,31 @@ def _overall(splits: list[dict[str, Any]]) -> float:
     return sum(s["successes"] for s in splits) / rollouts if rollouts else 0.0
 
 
+def planned_runs(plan: dict[str, Any]) -> list[tuple[str, int]]:
+    """``(method key, robot-set size)`` of every run of a ``plan.json`` plan, in ``Experiment.runs`` order."""
+    runs = [(key, size) for size in plan["robot_sets"] for key in plan["methods"]]
+    pretrained = [Method.from_key(key) for key in plan["methods"] if Method.from_key(key).pretrained]
+    largest = plan["robot_sets"][-1]
+    return runs + [(replace(m, human_share=s).key, largest) for m in pretrained for s in plan.get("human_shares", [])]
+
+
 def collect_rows(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The experiment's settings and one row per (method, robot-set size): metrics, best val loss, curve."""
     setup = _read_json(out / PLAN_FILE)
     evaluation = {c["label"]: c for c in _read_json(out / EVAL_DIR / "eval.json")["checkpoints"]}
     rows = []
-    for size in setup["plan"]["robot_sets"]:
-        for key in setup["plan"]["methods"]:
-            label = f"{key}-{size}"
-            if label not in evaluation:
-                raise DataError(out / EVAL_DIR / "eval.json", f"no evaluation of {label}", key="checkpoints")
-            result = _read_json(out / "runs" / label / RESULT_FILE)
-            rows.append({
-                "method": _method(key).label, "key": key, "size": size, "metrics": evaluation[label]["metrics"],
-                "best_val_loss": result["best_val_loss"],
-                "curve": {int(step): loss for step, loss in result["val_losses"].items()},
-                "selection": read_selection(out / "runs" / label),
-            })  # fmt: skip
+    for key, size in planned_runs(setup["plan"]):
+        label = f"{key}-{size}"
+        if label not in evaluation:
+            raise DataError(out / EVAL_DIR / "eval.json", f"no evaluation of {label}", key="checkpoints")
+        result = _read_json(out / "runs" / label / RESULT_FILE)
+        method = Method.from_key(key)
+        rows.append({
+            "method": method.label, "key": key, "size": size, "human_share": method.human_share,
+            "metrics": evaluation[label]["metrics"], "best_val_loss": result["best_val_loss"],
+            "curve": {int(step): loss for step, loss in result["val_losses"].items()},
+            "selection": read_selection(out / "runs" / label),
+        })  # fmt: skip
     return setup, rows
 
 
@@ -185,6 +191,73 @@ def learning_lines(rows: list[dict[str, Any]]) -> list[str]:
     return [*lines, "", f"![learning curve]({LEARNING_FILE})"]
 
 
+def scaling_points(rows: list[dict[str, Any]]) -> dict[str, list[tuple[int, dict[str, Any]]]]:
+    """Per pretrained method with data-scaling runs: ``[(percent of the human set, metrics)]`` on the largest robot
+    set, from 0 % (the same model from scratch, where the plan has it) to 100 % (the full pretraining)."""
+    largest = max(r["size"] for r in rows)
+    on_largest = {r["key"]: r for r in rows if r["size"] == largest}
+    points: dict[str, list[tuple[int, dict[str, Any]]]] = {}
+    for row in on_largest.values():
+        method = Method.from_key(row["key"])
+        if not method.pretrained or method.human_share == 1.0:
+            continue
+        full = replace(method, human_share=1.0)
+        if full.label not in points:
+            scratch = on_largest.get(replace(full, pretrained=False).key)
+            points[full.label] = [(0, scratch["metrics"])] if scratch else []
+            points[full.label].append((100, on_largest[full.key]["metrics"]))
+        points[full.label].append((method.percent, row["metrics"]))
+    return {label: sorted(found, key=lambda p: p[0]) for label, found in points.items()}
+
+
+def scaling_lines(setup: dict[str, Any], rows: list[dict[str, Any]]) -> list[str]:
+    """The report's data-scaling section (the paper's human-data figure), empty without scaling runs."""
+    points = scaling_points(rows)
+    if not points:
+        return []
+    human = setup["plan"]["human_episodes"]
+    lines = [
+        "",
+        "## Human data: success against the share of the human set used for pretraining",
+        "",
+        f"Each pretraining saw the first share of the {human} human demonstrations; each policy was then finetuned on "
+        f"the largest robot set ({max(r['size'] for r in rows)} trajectories). 0 % is the model from scratch.",
+        "",
+        "| method | human data | human demonstrations | ID SR | OOD SR |",
+        "|---|---|---|---|---|",
+    ]
+    for label, found in points.items():
+        for percent, metrics in found:
+            count = 0 if percent == 0 else max(2, round(percent / 100 * human))
+            lines.append(f"| {label} | {percent} % | {count} | {_rate(metrics['id'])} | {_rate(metrics['ood'])} |")
+    return [*lines, "", f"![human data scaling]({SCALING_FILE})"]
+
+
+def plot_scaling(rows: list[dict[str, Any]], path: Path) -> None:
+    """ID and OOD success against the share of the human set, per pretrained method (rows with scaling runs)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, ax = plt.subplots(figsize=(4.8, 3.4))
+    for label, found in scaling_points(rows).items():
+        percents = [p for p, _ in found]
+        for split, style in (("id", "-o"), ("ood", "--s")):
+            rates = [
+                100 * m[split]["successes"] / m[split]["rollouts"] if m[split]["rollouts"] else 0 for _, m in found
+            ]
+            ax.plot(percents, rates, style, label=f"{label} {split.upper()}")
+    ax.set_xlabel("human data used for pretraining (%)")
+    ax.set_ylabel("success rate (%)")
+    ax.set_ylim(-5, 105)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
 def stage_seconds(out: Path) -> dict[str, float]:
     """``{stage: seconds}`` of the last run of each stage that ran (``stages.jsonl``), in order."""
     return {e["stage"]: float(e["seconds"]) for e in read_stage_log(out) if e["status"] == "ran"}
@@ -240,6 +313,7 @@ def markdown(
         f"Rollout details: [{EVAL_DIR}/summary.md]({EVAL_DIR}/summary.md).",
     ]
     lines += learning_lines(rows)
+    lines += scaling_lines(setup, rows)
     if videos:
         lines += ["", "## Videos", "", *(f"- [{v}]({v})" for v in videos)]
     if seconds:
@@ -255,6 +329,8 @@ def write_report(out: Path) -> Path:
     plot_validation(rows, out / CURVES_FILE, out / BEST_FILE)
     if any(row["selection"] is not None for row in rows):
         plot_learning(rows, out / LEARNING_FILE)
+    if scaling_points(rows):
+        plot_scaling(rows, out / SCALING_FILE)
     videos = sorted(str(p.relative_to(out)) for p in (out / EVAL_DIR).glob("videos/*.mp4"))
     report = out / REPORT_FILE
     atomic.write_text(report, markdown(setup, rows, videos, stage_seconds(out)))

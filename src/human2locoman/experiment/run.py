@@ -33,7 +33,7 @@ DATA_KEYS = (
     "human_episodes", "robot_sets", "training", "train_steps", "fps", "full_resolution", "lr_scale", "train_overrides",
     "pretrain_steps", "robot_action_noise", "select_rollouts",
 )  # fmt: skip
-EVAL_KEYS = ("methods", "rollouts", "ood_rollouts", "max_steps", "replan_every")
+EVAL_KEYS = ("methods", "human_shares", "rollouts", "ood_rollouts", "max_steps", "replan_every")
 """Plan keys besides ``DATA_KEYS`` that the evaluation depends on: a finished evaluation of other values is only
 replaced with ``overwrite``."""
 TASK_PRESETS = {"shoe_rack": {"bimanual": "shoe_rack_bimanual"}}
@@ -59,20 +59,33 @@ class Experiment:
         if self.seed < 0:
             raise ConfigError(f"--seed must be >= 0, got {self.seed}")
 
-    @property
-    def human_dir(self) -> Path:
-        return self.out / "data" / "human"
+    def human_dir(self, share: float = 1.0) -> Path:
+        """The human set, or (``share`` below 1) the hard links to its first :meth:`human_episodes` of it."""
+        return self.out / "data" / ("human" if share == 1.0 else f"human-{round(100 * share)}")
+
+    def human_episodes(self, share: float = 1.0) -> int:
+        """How many human demonstrations a ``share`` of the set is (at least 2: a training and a validation one)."""
+        return max(2, round(share * self.plan.human_episodes))
 
     def robot_dir(self, size: int | None = None) -> Path:
         return self.out / "data" / ("robot" if size is None else f"robot-{size}")
 
-    def pretrain_dir(self, model: str) -> Path:
-        return self.out / "runs" / f"{model}-pretrain"
+    def pretrain_dir(self, model: str, share: float = 1.0) -> Path:
+        suffix = "" if share == 1.0 else f"-h{round(100 * share)}"
+        return self.out / "runs" / f"{model}-pretrain{suffix}"
+
+    @property
+    def pretraining(self) -> list[tuple[str, float]]:
+        """``(model, human share)`` of every pretraining run, in order."""
+        methods = [m for m in (*self.plan.methods, *self.plan.scaling_methods) if m.pretrained]
+        return list(dict.fromkeys((m.model, m.human_share) for m in sorted(methods, key=lambda m: m.model)))
 
     @property
     def runs(self) -> list[tuple[Method, int]]:
-        """``(method, robot set size)`` of every training run, in the order they are trained and evaluated."""
-        return [(m, n) for n in self.plan.robot_sets for m in self.plan.methods]
+        """``(method, robot set size)`` of every training run, in the order they are trained and evaluated: every
+        method on every set, then the data-scaling runs on the largest."""
+        main = [(m, n) for n in self.plan.robot_sets for m in self.plan.methods]
+        return main + [(m, self.plan.robot_sets[-1]) for m in self.plan.scaling_methods]
 
     def run_dir(self, method: Method, size: int) -> Path:
         return self.out / "runs" / f"{method.key}-{size}"
@@ -116,17 +129,23 @@ def run_experiment(experiment: Experiment) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     _check_plan(experiment)
     atomic.write_text(out / PLAN_FILE, json.dumps(experiment.to_dict(), indent=1) + "\n")
-    pretrained_models = sorted({m.model for m in plan.methods if m.pretrained})
-    runs = experiment.runs
-    stages = StageLog(out, total=int(plan.needs_human) + 1 + len(pretrained_models) + len(runs) + 2)
+    pretraining, shares, runs = experiment.pretraining, plan.human_shares, experiment.runs
+    stages = StageLog(out, total=int(plan.needs_human) + int(bool(shares)) + 1 + len(pretraining) + len(runs) + 2)
 
     if plan.needs_human:
         episodes = plan.human_episodes
         stages.run(
             "collect/human",
             f"scripted human demonstrations: {episodes}",
-            _collected(experiment.human_dir, episodes),
-            partial(_collect, experiment, "human", episodes, experiment.human_dir, experiment.seed),
+            _collected(experiment.human_dir(), episodes),
+            partial(_collect, experiment, "human", episodes, experiment.human_dir(), experiment.seed),
+        )
+    if shares:
+        stages.run(
+            "collect/human-shares",
+            f"human subsets for the data scaling: {', '.join(str(experiment.human_episodes(s)) for s in shares)}",
+            all(_collected(experiment.human_dir(s), experiment.human_episodes(s)) for s in shares),
+            partial(_link_human_shares, experiment),
         )
     sizes = plan.robot_sets
     stages.run(
@@ -135,17 +154,18 @@ def run_experiment(experiment: Experiment) -> Path:
         _collected(experiment.robot_dir(), sizes[-1]) and all(_collected(experiment.robot_dir(n), n) for n in sizes),
         partial(_collect_robot, experiment),
     )
-    for model in pretrained_models:
-        run_dir = experiment.pretrain_dir(model)
+    for model, share in pretraining:
+        run_dir = experiment.pretrain_dir(model, share)
+        human = experiment.human_dir(share)
         stages.run(
-            f"train/{model}-pretrain",
-            f"pretraining {model} on the human demonstrations",
+            f"train/{run_dir.name}",
+            f"pretraining {model} on {experiment.human_episodes(share)} human demonstrations",
             _trained(run_dir),
-            partial(_train, experiment, model, "pretrain", experiment.human_dir, run_dir),
+            partial(_train, experiment, model, "pretrain", human, run_dir),
         )
     for method, size in runs:
         stage = "finetune" if method.pretrained else "scratch"
-        init = experiment.pretrain_dir(method.model) if method.pretrained else None
+        init = experiment.pretrain_dir(method.model, method.human_share) if method.pretrained else None
         run_dir = experiment.run_dir(method, size)
         stages.run(
             f"train/{experiment.label(method, size)}",
@@ -183,7 +203,8 @@ def _check_plan(experiment: Experiment) -> None:
     from human2locoman.evaluation.report import JSON_FILE
 
     evaluation = experiment.out / EVAL_DIR / JSON_FILE
-    changed = [f"plan.{k}" for k in EVAL_KEYS if before.get("plan", {}).get(k) != now["plan"][k]]
+    earlier = {"human_shares": [], **before.get("plan", {})}  # a plan.json from before the data-scaling runs
+    changed = [f"plan.{k}" for k in EVAL_KEYS if earlier.get(k) != now["plan"][k]]
     if changed and evaluation.exists() and not experiment.overwrite:
         raise results_error(experiment.out, f"{evaluation}, of other {', '.join(changed)}")
 
@@ -209,7 +230,7 @@ def evaluated(experiment: Experiment) -> bool:
     if not all(r.exists() and r.stat().st_mtime_ns <= path.stat().st_mtime_ns for r in results):
         return False
     done = json.loads(path.read_text())
-    settings = [key for key in EVAL_KEYS if key != "methods"]  # the methods: the labels, below
+    settings = [key for key in EVAL_KEYS if key not in ("methods", "human_shares")]  # those two: the labels, below
     same = all(done["settings"].get(key) == getattr(plan, key) for key in settings)
     return same and [c["label"] for c in done["checkpoints"]] == [experiment.label(m, n) for m, n in runs]
 
@@ -232,22 +253,32 @@ def _collect(experiment: Experiment, body: str, episodes: int, out: Path, seed: 
 
 def _collect_robot(experiment: Experiment) -> None:
     """The largest robot set, then each smaller set as hard links to its first episodes (nested sets)."""
-    from human2locoman.data.episode import list_episodes
-
     sizes = experiment.plan.robot_sets
     source = experiment.robot_dir()
     _collect(experiment, "locoman", sizes[-1], source, experiment.seed + ROBOT_SEED_OFFSET)
-    episodes = list_episodes(source)
     for size in sizes:
-        target = experiment.robot_dir(size)
-        if target.exists():
-            shutil.rmtree(target)
-        target.mkdir(parents=True)
-        for episode in episodes[:size]:
-            try:
-                os.link(episode, target / episode.name)
-            except OSError:
-                shutil.copy2(episode, target / episode.name)
+        _link_first(source, experiment.robot_dir(size), size)
+
+
+def _link_human_shares(experiment: Experiment) -> None:
+    """Each of the plan's ``human_shares`` of the human set: hard links to its first episodes."""
+    for share in experiment.plan.human_shares:
+        _link_first(experiment.human_dir(), experiment.human_dir(share), experiment.human_episodes(share))
+
+
+def _link_first(source: Path, target: Path, count: int) -> None:
+    """``target`` (made afresh: the stage's own output) with hard links (copies where linking fails) to the first
+    ``count`` episodes of ``source``."""
+    from human2locoman.data.episode import list_episodes
+
+    if target.exists():
+        shutil.rmtree(target)
+    target.mkdir(parents=True)
+    for episode in list_episodes(source)[:count]:
+        try:
+            os.link(episode, target / episode.name)
+        except OSError:
+            shutil.copy2(episode, target / episode.name)
 
 
 def training_preset(model: str, stage: str, task: str, mode: str, training: str) -> dict[str, Any]:
