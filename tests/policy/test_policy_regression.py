@@ -34,6 +34,11 @@ CPU recipe's small CNN and smooth-l1 loss."""
 SIZES = {"main": (64, 128), "wrist": (64, 64)}
 """Larger than the other policy tests' images: ResNet-18's last stage then has more than one cell per view."""
 TOLERANCE = {"rtol": 1e-5, "atol": 1e-5}
+GRADIENT_TOLERANCE = {"rtol": 2e-4, "atol": 1e-5}
+"""A gradient norm sums thousands of backward products, whose order the CPU's kernels choose (oneDNN picks its
+vector path per CPU): on two AMD EPYC machines HPT's tokenizer gradient norm differed by 2.7e-5 relative. The norms
+are the coarse check; the predictions and losses, held at ``TOLERANCE``, are what catch a weight changed by 1e-3
+(``test_a_small_change_of_one_weight_fails``; it moves the gradient norms by 1e-5 to 7e-5 only)."""
 
 
 def build_case(case: str) -> tuple[Policy, dict[str, dict[str, torch.Tensor]]]:
@@ -76,7 +81,8 @@ def assert_matches(case: str, actual: dict[str, torch.Tensor]) -> None:
     expected = load_file(path)
     assert sorted(actual) == sorted(expected)
     for key, value in expected.items():
-        torch.testing.assert_close(actual[key], value, **TOLERANCE, msg=lambda m, key=key: f"{case} {key}: {m}")
+        tolerance = GRADIENT_TOLERANCE if key.startswith("grad/") else TOLERANCE
+        torch.testing.assert_close(actual[key], value, **tolerance, msg=lambda m, key=key: f"{case} {key}: {m}")
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
