@@ -66,6 +66,7 @@ def test_quick_and_full_take_each_tasks_robot_sets_and_scaled_human_data_from_th
     quick, full = get_plan("quick", task=task, mode=mode), get_plan("full", task=task, mode=mode, ablation=True)
     assert quick.robot_sets == full.robot_sets == paper.robot_sets
     assert full.human_episodes == paper.human_episodes and quick.human_episodes == round(paper.human_episodes / 3)
+    assert quick.max_steps / quick.fps == full.max_steps / full.fps == paper.rollout_s
     assert full.methods == MAIN_METHODS + ABLATION_METHODS
     # the fixed-size presets keep their own sizes for every task
     for name in ("smoke", "demo", "demo-smoke"):

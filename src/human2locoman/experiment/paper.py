@@ -10,23 +10,25 @@ from human2locoman.contract import Mode
 
 @dataclass(frozen=True)
 class PaperTask:
-    """One of the paper's tasks: its short name (``TC-Uni``), our task and mode, its human trajectories and its
-    smaller and larger robot training sets."""
+    """One of the paper's tasks: its short name (``TC-Uni``), our task and mode, its human trajectories, its
+    smaller and larger robot training sets, and our rollouts' time limit ``rollout_s`` (s): about 1.25 times our
+    longest scripted LocoMan demonstration of it (``benchmarks/RESULTS.md``, "Scripted demonstrators")."""
 
     short: str
     task: str
     mode: Mode
     human_episodes: int
     robot_sets: tuple[int, int]
+    rollout_s: float
 
 
 PAPER_TASKS = (
-    PaperTask("TC-Uni", "toy_collection", "unimanual-right", 300, (20, 40)),
-    PaperTask("TC-Bi", "toy_collection", "bimanual", 315, (30, 60)),
-    PaperTask("SO-Uni", "shoe_rack", "unimanual-right", 240, (40, 80)),
-    PaperTask("SO-Bi", "shoe_rack", "bimanual", 200, (40, 80)),
-    PaperTask("Scoop-Uni", "scooping", "unimanual-right", 340, (30, 60)),
-    PaperTask("Pour-Bi", "pouring", "bimanual", 210, (30, 60)),
+    PaperTask("TC-Uni", "toy_collection", "unimanual-right", 300, (20, 40), 12.0),
+    PaperTask("TC-Bi", "toy_collection", "bimanual", 315, (30, 60), 12.0),
+    PaperTask("SO-Uni", "shoe_rack", "unimanual-right", 240, (40, 80), 50.0),
+    PaperTask("SO-Bi", "shoe_rack", "bimanual", 200, (40, 80), 26.0),
+    PaperTask("Scoop-Uni", "scooping", "unimanual-right", 340, (30, 60), 22.0),
+    PaperTask("Pour-Bi", "pouring", "bimanual", 210, (30, 60), 30.0),
 )
 """Table II's column order. The paper's unimanual tasks use the right hand; either hand takes their sizes."""
 

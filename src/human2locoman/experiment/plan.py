@@ -88,10 +88,11 @@ class ExperimentPlan:
     rollouts' re-planning interval in steps (None: each checkpoint's own, ``replan_every_of``);
     ``select_rollouts``: each robot-data run keeps a checkpoint every ``checkpoint_every`` steps and the one
     evaluated is the most successful in that many rollouts of the ``select`` split (``evaluation.selection``;
-    0: the last checkpoint); ``paper_human_fraction``: None keeps ``human_episodes`` and ``robot_sets`` for every
-    task, a fraction takes a task's robot-set sizes from the paper and that fraction of its human trajectories
-    (:data:`.paper.PAPER_TASKS`, :meth:`for_task`); ``human_shares``: fractions of the human set on which each
-    pretrained method is pretrained again and finetuned on the largest robot set (:attr:`scaling_methods`).
+    0: the last checkpoint); ``paper_human_fraction``: None keeps ``human_episodes``, ``robot_sets`` and
+    ``max_steps`` for every task, a fraction takes a task's robot-set sizes from the paper, that fraction of its
+    human trajectories and the task's rollout time limit (:data:`.paper.PAPER_TASKS`, :meth:`for_task`);
+    ``human_shares``: fractions of the human set on which each pretrained method is pretrained again and
+    finetuned on the largest robot set (:attr:`scaling_methods`).
     """
 
     name: str
@@ -160,13 +161,15 @@ class ExperimentPlan:
             raise ConfigError(f"experiment plan {self.name}: paper_human_fraction must be in (0, 1], got {fraction}")
 
     def for_task(self, task: str, mode: str) -> ExperimentPlan:
-        """The plan sized for ``task`` in ``mode``: the paper's robot sets and a ``paper_human_fraction`` of its
-        human trajectories where the plan says so and the paper ran the pair; else this plan unchanged."""
+        """The plan sized for ``task`` in ``mode``: the paper's robot sets, a ``paper_human_fraction`` of its human
+        trajectories and the task's rollout time limit where the plan says so and the paper ran the pair; else this
+        plan unchanged."""
         data = paper_task(task, mode)
         if self.paper_human_fraction is None or data is None:
             return self
         human = max(2, round(self.paper_human_fraction * data.human_episodes))
-        return replace(self, human_episodes=human, robot_sets=data.robot_sets)
+        steps = round(data.rollout_s * self.fps)
+        return replace(self, human_episodes=human, robot_sets=data.robot_sets, max_steps=steps)
 
     @property
     def needs_human(self) -> bool:
