@@ -45,7 +45,8 @@ def _score(split: dict[str, Any]) -> str:
     return f"{split['task_score']}/{split['max_task_score']}" if split["rollouts"] else "-"
 
 
-def _overall(splits: list[dict[str, Any]]) -> float:
+def pooled_rate(splits: list[dict[str, Any]]) -> float:
+    """The success rate of ``splits`` (metrics of one or more splits) pooled: successes over rollouts, 0 for none."""
     rollouts = sum(s["rollouts"] for s in splits)
     return sum(s["successes"] for s in splits) / rollouts if rollouts else 0.0
 
@@ -86,7 +87,7 @@ def verdict(rows: list[dict[str, Any]], pretrained: str, scratch: str) -> list[s
         if (pretrained, size) not in by_key or (scratch, size) not in by_key:
             continue
         p, s = by_key[(pretrained, size)]["metrics"], by_key[(scratch, size)]["metrics"]
-        overall = (_overall([p["id"], p["ood"]]), _overall([s["id"], s["ood"]]))
+        overall = (pooled_rate([p["id"], p["ood"]]), pooled_rate([s["id"], s["ood"]]))
         ood = (p["ood"]["success_rate"], s["ood"]["success_rate"])
         line = (
             f"- {size} robot trajectories: SR overall {100 * overall[0]:.0f}% vs {100 * overall[1]:.0f}% "
@@ -244,9 +245,7 @@ def plot_scaling(rows: list[dict[str, Any]], path: Path) -> None:
     for label, found in scaling_points(rows).items():
         percents = [p for p, _ in found]
         for split, style in (("id", "-o"), ("ood", "--s")):
-            rates = [
-                100 * m[split]["successes"] / m[split]["rollouts"] if m[split]["rollouts"] else 0 for _, m in found
-            ]
+            rates = [100 * pooled_rate([m[split]]) for _, m in found]
             ax.plot(percents, rates, style, label=f"{label} {split.upper()}")
     ax.set_xlabel("human data used for pretraining (%)")
     ax.set_ylabel("success rate (%)")

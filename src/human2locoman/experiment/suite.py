@@ -12,7 +12,7 @@ from human2locoman import atomic, outdir
 from human2locoman.experiment.layout import EVAL_DIR, PLAN_FILE
 from human2locoman.experiment.paper import PAPER_TASKS, PaperCell, PaperTask, paper_cell
 from human2locoman.experiment.plan import get_plan
-from human2locoman.experiment.report import REPORT_FILE, collect_rows
+from human2locoman.experiment.report import REPORT_FILE, collect_rows, pooled_rate
 from human2locoman.experiment.run import Experiment, run_experiment
 
 LOG = logging.getLogger(__name__)
@@ -101,10 +101,7 @@ def direction_lines(entry: PaperTask, rows: list[dict[str, Any]]) -> list[str]:
 
 def _rates(metrics: dict[str, Any]) -> tuple[float, float]:
     """``(overall, OOD)`` success rates of one evaluated policy."""
-    id_, ood = metrics["id"], metrics["ood"]
-    total = id_["rollouts"] + ood["rollouts"]
-    overall = (id_["successes"] + ood["successes"]) / total if total else 0.0
-    return overall, ood["successes"] / ood["rollouts"] if ood["rollouts"] else 0.0
+    return pooled_rate([metrics["id"], metrics["ood"]]), pooled_rate([metrics["ood"]])
 
 
 def _paper_rates(cell: PaperCell) -> tuple[float, float]:
