@@ -36,23 +36,34 @@ def _fake_rollouts(done_by_step: dict[int, list[int]]) -> Callable[..., list[Rol
 
 
 @pytest.mark.parametrize(
-    ("done_by_step", "chosen"),
+    ("done_by_step", "margin", "chosen"),
     [
-        ({500: [3, 0], 1000: [3, 3], 1500: [3, 1]}, 1000),  # most successes
-        ({500: [3, 2], 1000: [3, 1], 1500: [0, 3]}, 500),  # tied successes: the higher task score
-        ({500: [3, 1], 1000: [1, 3], 1500: [0, 0]}, 1000),  # tied successes and scores: the later step
+        ({500: [3, 0], 1000: [3, 3], 1500: [3, 1]}, 0, 1000),  # most successes
+        ({500: [3, 2], 1000: [3, 1], 1500: [0, 3]}, 0, 1500),  # tied successes: the later step
+        ({500: [3, 3], 1000: [3, 1], 1500: [1, 3]}, 0, 500),  # an earlier step with more wins without a margin
+        ({500: [3, 3], 1000: [3, 1], 1500: [1, 3]}, 1, 1500),  # ... but not by more than the margin
+        ({500: [3, 3], 1000: [3, 1], 1500: [0, 0]}, 1, 1000),  # a later step further behind is not chosen
     ],
 )
-def test_the_most_successful_checkpoint_is_chosen(
-    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, done_by_step: dict[int, list[int]], chosen: int
+def test_the_latest_checkpoint_within_the_margin_of_the_most_successful_is_chosen(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, done_by_step: dict[int, list[int]], margin: int, chosen: int
 ) -> None:
     monkeypatch.setattr(sel, "run_rollouts", _fake_rollouts(done_by_step))
     candidates = {step: tmp_path / step_checkpoint(step) for step in done_by_step}
-    result = sel.select_checkpoint(candidates, RolloutConfig(), rollouts=2, seed=3)
+    result = sel.select_checkpoint(candidates, RolloutConfig(), rollouts=2, seed=3, margin=margin)
     assert result.step == chosen
     assert result.successes == {s: sum(d == 3 for d in done) for s, done in done_by_step.items()}
+    assert result.scores == {s: sum(d + (d == 3) for d in done) for s, done in done_by_step.items()}
     sel.write_selection(result, tmp_path)
     assert sel.read_selection(tmp_path) == result
+
+
+def test_a_selection_file_without_a_margin_reads_as_margin_0(tmp_path: Path) -> None:
+    (tmp_path / sel.SELECTION_FILE).write_text(
+        '{"step": 500, "rollouts": 2, "seed": 0, "successes": {"500": 1}, "scores": {"500": 3}}'
+    )
+    selection = sel.read_selection(tmp_path)
+    assert selection is not None and selection.margin == 0 and selection.step == 500
 
 
 def test_no_candidates_or_rollouts_is_a_config_error(tmp_path: Path) -> None:
@@ -60,6 +71,8 @@ def test_no_candidates_or_rollouts_is_a_config_error(tmp_path: Path) -> None:
         sel.select_checkpoint({}, RolloutConfig(), rollouts=2, seed=0)
     with pytest.raises(ConfigError, match="rollouts must be >= 1"):
         sel.select_checkpoint({500: tmp_path}, RolloutConfig(), rollouts=0, seed=0)
+    with pytest.raises(ConfigError, match="margin must be >= 0"):
+        sel.select_checkpoint({500: tmp_path}, RolloutConfig(), rollouts=2, seed=0, margin=-1)
 
 
 def test_a_damaged_selection_file_names_itself(tmp_path: Path) -> None:

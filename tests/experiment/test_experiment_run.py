@@ -155,3 +155,17 @@ def test_an_evaluation_with_other_rollout_settings_is_not_counted_as_done(tmp_pa
     assert evaluated(experiment)
     more = Experiment(replace(experiment.plan, rollouts=experiment.plan.rollouts + 1), TASK, MODE, tmp_path)
     assert not evaluated(more)
+
+
+def test_a_plan_file_from_before_the_selection_margin_reads_as_margin_0(tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    from human2locoman.experiment.run import _check_plan
+
+    experiment = Experiment(get_plan("smoke"), TASK, MODE, tmp_path)
+    older = experiment.to_dict()
+    del older["plan"]["select_margin"], older["plan"]["human_shares"]
+    (tmp_path / "plan.json").write_text(json.dumps(older))
+    _check_plan(experiment)
+    with pytest.raises(ConfigError, match=r"other plan\.select_margin; use another --out"):
+        _check_plan(Experiment(replace(experiment.plan, select_margin=1), TASK, MODE, tmp_path))

@@ -3,8 +3,11 @@
 Validation loss did not predict success on these tasks (docs/cpu-recipe.md), so a run that keeps its
 checkpoints (``keep_checkpoints``) can be judged where it matters: every candidate drives the same
 ``rollouts`` episodes of the ``select`` split (in distribution, seeds disjoint from the evaluation's), and
-the most successful is chosen; ties go to the higher task score, then to the later step. The successes by
-step are also the run's learning curve.
+the latest checkpoint whose successes are within ``margin`` of the most successful's is chosen. The margin
+is there because the learning curves still rise where the runs end and a handful of rollouts cannot tell one
+success apart from noise: with 8 rollouts a step at 4/8 and one at 3/8 are equally likely to be the better, and
+the quick experiment's earlier step that won by one (4/8 against 3/8) made 1/24 where the later made more
+(docs/cpu-recipe.md). The successes by step are also the run's learning curve.
 """
 
 from __future__ import annotations
@@ -26,19 +29,22 @@ SELECTION_FILE = "selection.json"
 @dataclass(frozen=True)
 class Selection:
     """The chosen checkpoint's ``step`` and, per candidate step, its successes and task score on ``rollouts``
-    rollouts of the ``select`` split of base seed ``seed``."""
+    rollouts of the ``select`` split of base seed ``seed``; ``margin``: how many successes below the most a later
+    step may have and still be chosen."""
 
     step: int
     rollouts: int
     seed: int
     successes: dict[int, int]
     scores: dict[int, int]
+    margin: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "step": self.step,
             "rollouts": self.rollouts,
             "seed": self.seed,
+            "margin": self.margin,
             "successes": {str(k): v for k, v in sorted(self.successes.items())},
             "scores": {str(k): v for k, v in sorted(self.scores.items())},
         }
@@ -52,6 +58,7 @@ class Selection:
                 seed=int(raw["seed"]),
                 successes={int(k): int(v) for k, v in raw["successes"].items()},
                 scores={int(k): int(v) for k, v in raw["scores"].items()},
+                margin=int(raw.get("margin", 0)),  # files from before the margin
             )
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise DataError(where, f"not a checkpoint selection ({exc!r})") from None
@@ -62,14 +69,18 @@ def select_checkpoint(
     rollout: RolloutConfig,
     rollouts: int,
     seed: int,
+    margin: int = 0,
     workers: int = 1,
     progress: bool = False,
 ) -> Selection:
-    """Roll out every candidate (step -> checkpoint directory) on the same ``select`` episodes; the best step."""
+    """Roll out every candidate (step -> checkpoint directory) on the same ``select`` episodes; the chosen step
+    (:func:`choose_step`)."""
     if not candidates:
         raise ConfigError("checkpoint selection: no candidate checkpoints (train with keep_checkpoints: true)")
     if rollouts < 1:
         raise ConfigError(f"checkpoint selection: rollouts must be >= 1, got {rollouts}")
+    if margin < 0:
+        raise ConfigError(f"checkpoint selection: margin must be >= 0, got {margin}")
     seeds = rollout_seeds(seed, SELECT, rollouts)
     jobs = [
         RolloutJob(str(step), path, SELECT, index, episode_seed)
@@ -79,8 +90,13 @@ def select_checkpoint(
     records = run_rollouts(jobs, rollout, workers, progress)
     successes = {step: sum(r.success for r in records if r.label == str(step)) for step in candidates}
     scores = {step: sum(r.score for r in records if r.label == str(step)) for step in candidates}
-    best = max(candidates, key=lambda step: (successes[step], scores[step], step))
-    return Selection(best, rollouts, seed, successes, scores)
+    return Selection(choose_step(successes, margin), rollouts, seed, successes, scores, margin)
+
+
+def choose_step(successes: Mapping[int, int], margin: int) -> int:
+    """The latest step whose successes are at least the most successful step's minus ``margin``."""
+    most = max(successes.values())
+    return max(step for step, done in successes.items() if done >= most - margin)
 
 
 def write_selection(selection: Selection, run_dir: Path) -> None:

@@ -88,7 +88,8 @@ class ExperimentPlan:
     rollouts' re-planning interval in steps (None: each checkpoint's own, ``replan_every_of``);
     ``select_rollouts``: each robot-data run keeps a checkpoint every ``checkpoint_every`` steps and the one
     evaluated is the most successful in that many rollouts of the ``select`` split (``evaluation.selection``;
-    0: the last checkpoint); ``paper_human_fraction``: None keeps ``human_episodes``, ``robot_sets`` and
+    0: the last checkpoint), or the latest within ``select_margin`` successes of the most successful
+    (:func:`.selection.choose_step`); ``paper_human_fraction``: None keeps ``human_episodes``, ``robot_sets`` and
     ``max_steps`` for every task, a fraction takes a task's robot-set sizes from the paper, that fraction of its
     human trajectories and the task's rollout time limit (:data:`.paper.PAPER_TASKS`, :meth:`for_task`);
     ``human_shares``: fractions of the human set on which each pretrained method is pretrained again and
@@ -114,6 +115,7 @@ class ExperimentPlan:
     robot_action_noise: float = 0.0
     replan_every: int | None = None
     select_rollouts: int = 0
+    select_margin: int = 0
     paper_human_fraction: float | None = None
     human_shares: tuple[float, ...] = ()
 
@@ -147,8 +149,8 @@ class ExperimentPlan:
             raise ConfigError(
                 f"experiment plan {self.name}: train_overrides must be key=value, got {self.train_overrides}"
             )
-        if self.select_rollouts < 0:
-            raise ConfigError(f"experiment plan {self.name}: select_rollouts must be >= 0")
+        if self.select_rollouts < 0 or self.select_margin < 0:
+            raise ConfigError(f"experiment plan {self.name}: select_rollouts and select_margin must be >= 0")
         if self.videos < 0 or self.workers < 1:
             raise ConfigError(f"experiment plan {self.name}: videos must be >= 0 and workers >= 1")
         shares = self.human_shares
@@ -207,6 +209,7 @@ class ExperimentPlan:
             "robot_action_noise": self.robot_action_noise,
             "replan_every": self.replan_every,
             "select_rollouts": self.select_rollouts,
+            "select_margin": self.select_margin,
             "paper_human_fraction": self.paper_human_fraction,
             "human_shares": list(self.human_shares),
         }
@@ -220,7 +223,7 @@ PLANS = {
     "demo": ExperimentPlan(
         "demo", human_episodes=40, robot_sets=(40,), training="quick", methods=(Method("mxt", pretrained=True),),
         train_steps=2000, pretrain_steps=500, rollouts=8, ood_rollouts=4, max_steps=360, videos=1, workers=2,
-        lr_scale=6.0, robot_action_noise=0.01, select_rollouts=8,
+        lr_scale=6.0, robot_action_noise=0.01, select_rollouts=8, select_margin=1,
     ),
     "demo-smoke": ExperimentPlan(
         "demo-smoke", human_episodes=2, robot_sets=(2,), training="smoke", methods=(Method("mxt", pretrained=True),),
@@ -229,7 +232,7 @@ PLANS = {
     "quick": ExperimentPlan(
         "quick", human_episodes=100, robot_sets=(20, 40), training="quick", train_steps=2000, rollouts=24,
         ood_rollouts=12, max_steps=360, videos=2, workers=2, lr_scale=6.0, robot_action_noise=0.01,
-        select_rollouts=8, paper_human_fraction=1 / 3,
+        select_rollouts=8, select_margin=1, paper_human_fraction=1 / 3,
     ),
     "full": ExperimentPlan(
         "full", human_episodes=300, robot_sets=(20, 40), training="full", rollouts=24, ood_rollouts=12,

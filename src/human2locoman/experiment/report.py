@@ -179,8 +179,8 @@ def learning_lines(rows: list[dict[str, Any]]) -> list[str]:
         "## Learning curve and checkpoint choice",
         "",
         f"Each run kept a checkpoint every few steps; each was rolled out {first.rollouts} times on the `select` "
-        f"split (in distribution, base seed {first.seed}, seeds disjoint from the evaluation's), and the most "
-        "successful (ties: higher task score, then later) is the one evaluated above.",
+        f"split (in distribution, base seed {first.seed}, seeds disjoint from the evaluation's), and the latest "
+        f"within {first.margin} success(es) of the most successful is the one evaluated above.",
         "",
         "| method | robot trajectories | successes by step | chosen step |",
         "|---|---|---|---|",

@@ -31,7 +31,7 @@ ROBOT_SEED_OFFSET = 100_000
 """Robot demonstrations use seeds from ``seed + ROBOT_SEED_OFFSET``, apart from the human ones."""
 DATA_KEYS = (
     "human_episodes", "robot_sets", "training", "train_steps", "fps", "full_resolution", "lr_scale", "train_overrides",
-    "pretrain_steps", "robot_action_noise", "select_rollouts",
+    "pretrain_steps", "robot_action_noise", "select_rollouts", "select_margin",
 )  # fmt: skip
 EVAL_KEYS = ("methods", "human_shares", "rollouts", "ood_rollouts", "max_steps", "replan_every")
 """Plan keys besides ``DATA_KEYS`` that the evaluation depends on: a finished evaluation of other values is only
@@ -195,7 +195,8 @@ def _check_plan(experiment: Experiment) -> None:
     before = json.loads(path.read_text())
     now = experiment.to_dict()
     keys = [k for k in ("task", "mode", "seed") if before.get(k) != now[k]]
-    keys += [f"plan.{k}" for k in DATA_KEYS if before.get("plan", {}).get(k) != now["plan"][k]]
+    earlier = {"select_margin": 0, "human_shares": [], **before.get("plan", {})}  # plan.json files of older versions
+    keys += [f"plan.{k}" for k in DATA_KEYS if earlier.get(k) != now["plan"][k]]
     if keys:
         raise ConfigError(
             f"--out {experiment.out}: holds an experiment with other {', '.join(keys)}; use another --out"
@@ -203,7 +204,6 @@ def _check_plan(experiment: Experiment) -> None:
     from human2locoman.evaluation.report import JSON_FILE
 
     evaluation = experiment.out / EVAL_DIR / JSON_FILE
-    earlier = {"human_shares": [], **before.get("plan", {})}  # a plan.json from before the data-scaling runs
     changed = [f"plan.{k}" for k in EVAL_KEYS if earlier.get(k) != now["plan"][k]]
     if changed and evaluation.exists() and not experiment.overwrite:
         raise results_error(experiment.out, f"{evaluation}, of other {', '.join(changed)}")
@@ -349,10 +349,13 @@ def _select(experiment: Experiment, run_dir: Path) -> None:
 
     plan = experiment.plan
     candidates = kept_checkpoints(run_dir)
-    LOG.info("choosing among %d checkpoints by %d rollouts each", len(candidates), plan.select_rollouts)
+    LOG.info(
+        "choosing among %d checkpoints by %d rollouts each (margin %d)",
+        len(candidates), plan.select_rollouts, plan.select_margin,
+    )  # fmt: skip
     selection = select_checkpoint(
-        candidates, _rollout_config(experiment), plan.select_rollouts, experiment.seed, plan.workers,
-        experiment.progress,
+        candidates, _rollout_config(experiment), plan.select_rollouts, experiment.seed, plan.select_margin,
+        plan.workers, experiment.progress,
     )  # fmt: skip
     LOG.info("chose step %d (successes by step: %s)", selection.step, selection.successes)
     write_selection(selection, run_dir)
