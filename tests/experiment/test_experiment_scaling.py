@@ -41,10 +41,10 @@ def test_the_plan_rejects_shares_out_of_order_or_range(shares: tuple[float, ...]
 def test_shares_add_one_pretraining_and_one_run_per_pretrained_method_on_the_largest_set(tmp_path: Path) -> None:
     plan = replace(get_plan("quick", ablation=True), human_shares=(0.25, 0.5))
     experiment = Experiment(plan, TASK, MODE, tmp_path)
-    extra = experiment.runs[len(plan.robot_sets) * len(plan.methods) :]
+    extra = plan.runs[len(plan.robot_sets) * len(plan.methods) :]
     assert [(m.key, n) for m, n in extra] == [(f"{k}-pretrained-h{p}", 40) for k in ("mxt", "hpt", "mxt_agg")
                                               for p in (25, 50)]  # fmt: skip
-    assert [(m.key, n) for m, n in experiment.runs] == planned_runs(json.loads(json.dumps(plan.to_dict())))
+    assert [(m.key, n) for m, n in plan.runs] == planned_runs(json.loads(json.dumps(plan.to_dict())))
     models = ("hpt", "mxt", "mxt_agg")
     assert experiment.pretraining == [(model, share) for model in models for share in (1.0, 0.25, 0.5)]
     assert experiment.human_episodes(0.25) == 25 and experiment.human_dir(0.25).name == "human-25"

@@ -9,6 +9,7 @@ the paper's sizes for a GPU.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
@@ -17,6 +18,17 @@ from human2locoman.errors import ConfigError
 from human2locoman.experiment.paper import paper_task
 
 Training = Literal["smoke", "quick", "full"]
+
+
+def share_percent(share: float) -> int:
+    """A share of the human set in whole percent (its name in keys, folders and labels)."""
+    return round(100 * share)
+
+
+def share_episodes(share: float, human_episodes: int) -> int:
+    """How many of ``human_episodes`` demonstrations a ``share`` of the set is (at least 2: a training and a
+    validation one)."""
+    return max(2, round(share * human_episodes))
 
 
 @dataclass(frozen=True)
@@ -35,7 +47,7 @@ class Method:
     @property
     def percent(self) -> int:
         """``human_share`` in whole percent."""
-        return round(100 * self.human_share)
+        return share_percent(self.human_share)
 
     @property
     def label(self) -> str:
@@ -72,6 +84,15 @@ ABLATION_METHODS = (
 )
 
 
+def plan_runs(
+    methods: Sequence[Method], robot_sets: Sequence[int], human_shares: Sequence[float]
+) -> list[tuple[Method, int]]:
+    """``(method, robot set size)`` of every training run, in the order they are trained and evaluated: every
+    method on every set, then each pretrained method again for each of ``human_shares`` on the largest set."""
+    main = [(m, n) for n in robot_sets for m in methods]
+    return main + [(replace(m, human_share=s), robot_sets[-1]) for m in methods if m.pretrained for s in human_shares]
+
+
 @dataclass(frozen=True)
 class ExperimentPlan:
     """Sizes of one experiment.
@@ -93,7 +114,7 @@ class ExperimentPlan:
     ``max_steps`` for every task, a fraction takes a task's robot-set sizes from the paper, that fraction of its
     human trajectories and the task's rollout time limit (:data:`.paper.PAPER_TASKS`, :meth:`for_task`);
     ``human_shares``: fractions of the human set on which each pretrained method is pretrained again and
-    finetuned on the largest robot set (:attr:`scaling_methods`).
+    finetuned on the largest robot set (:attr:`runs`).
     """
 
     name: str
@@ -169,7 +190,7 @@ class ExperimentPlan:
         data = paper_task(task, mode)
         if self.paper_human_fraction is None or data is None:
             return self
-        human = max(2, round(self.paper_human_fraction * data.human_episodes))
+        human = share_episodes(self.paper_human_fraction, data.human_episodes)
         steps = round(data.rollout_s * self.fps)
         return replace(self, human_episodes=human, robot_sets=data.robot_sets, max_steps=steps)
 
@@ -178,10 +199,9 @@ class ExperimentPlan:
         return any(m.pretrained for m in self.methods)
 
     @property
-    def scaling_methods(self) -> tuple[Method, ...]:
-        """Each pretrained method again for each of ``human_shares`` (the paper's data-scaling figure), trained
-        on the largest robot set."""
-        return tuple(replace(m, human_share=s) for m in self.methods if m.pretrained for s in self.human_shares)
+    def runs(self) -> list[tuple[Method, int]]:
+        """Every training run (:func:`plan_runs`); those of a share below 1 are the paper's data-scaling figure."""
+        return plan_runs(self.methods, self.robot_sets, self.human_shares)
 
     def with_ablation(self) -> ExperimentPlan:
         """The plan plus HPT and MXT-Agg, each from scratch and pretrained (the paper's ablation)."""

@@ -19,7 +19,7 @@ from human2locoman.errors import DataError
 from human2locoman.evaluation.metrics import format_rate
 from human2locoman.evaluation.selection import read_selection
 from human2locoman.experiment.layout import EVAL_DIR, PLAN_FILE, RESULT_FILE, read_stage_log
-from human2locoman.experiment.plan import Method
+from human2locoman.experiment.plan import Method, plan_runs, share_episodes
 
 REPORT_FILE = "report.md"
 CURVES_FILE = "validation_loss.png"
@@ -52,11 +52,9 @@ def pooled_rate(splits: list[dict[str, Any]]) -> float:
 
 
 def planned_runs(plan: dict[str, Any]) -> list[tuple[str, int]]:
-    """``(method key, robot-set size)`` of every run of a ``plan.json`` plan, in ``Experiment.runs`` order."""
-    runs = [(key, size) for size in plan["robot_sets"] for key in plan["methods"]]
-    pretrained = [Method.from_key(key) for key in plan["methods"] if Method.from_key(key).pretrained]
-    largest = plan["robot_sets"][-1]
-    return runs + [(replace(m, human_share=s).key, largest) for m in pretrained for s in plan.get("human_shares", [])]
+    """``(method key, robot-set size)`` of every run of a ``plan.json`` plan, in :func:`.plan.plan_runs` order."""
+    methods = [Method.from_key(key) for key in plan["methods"]]
+    return [(m.key, size) for m, size in plan_runs(methods, plan["robot_sets"], plan.get("human_shares", []))]
 
 
 def collect_rows(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
@@ -229,7 +227,7 @@ def scaling_lines(setup: dict[str, Any], rows: list[dict[str, Any]]) -> list[str
     ]
     for label, found in points.items():
         for percent, metrics in found:
-            count = 0 if percent == 0 else max(2, round(percent / 100 * human))
+            count = 0 if percent == 0 else share_episodes(percent / 100, human)
             lines.append(f"| {label} | {percent} % | {count} | {_rate(metrics['id'])} | {_rate(metrics['ood'])} |")
     return [*lines, "", f"![human data scaling]({SCALING_FILE})"]
 

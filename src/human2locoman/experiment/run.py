@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 from human2locoman import atomic
 from human2locoman.errors import ConfigError, DataError
 from human2locoman.experiment.layout import EVAL_DIR, PLAN_FILE, RESULT_FILE, STAGE_LOG
-from human2locoman.experiment.plan import ExperimentPlan, Method, check_mode
+from human2locoman.experiment.plan import ExperimentPlan, Method, check_mode, share_episodes, share_percent
 from human2locoman.outdir import results_error
 
 if TYPE_CHECKING:
@@ -61,31 +61,23 @@ class Experiment:
 
     def human_dir(self, share: float = 1.0) -> Path:
         """The human set, or (``share`` below 1) the hard links to its first :meth:`human_episodes` of it."""
-        return self.out / "data" / ("human" if share == 1.0 else f"human-{round(100 * share)}")
+        return self.out / "data" / ("human" if share == 1.0 else f"human-{share_percent(share)}")
 
     def human_episodes(self, share: float = 1.0) -> int:
-        """How many human demonstrations a ``share`` of the set is (at least 2: a training and a validation one)."""
-        return max(2, round(share * self.plan.human_episodes))
+        return share_episodes(share, self.plan.human_episodes)
 
     def robot_dir(self, size: int | None = None) -> Path:
         return self.out / "data" / ("robot" if size is None else f"robot-{size}")
 
     def pretrain_dir(self, model: str, share: float = 1.0) -> Path:
-        suffix = "" if share == 1.0 else f"-h{round(100 * share)}"
+        suffix = "" if share == 1.0 else f"-h{share_percent(share)}"
         return self.out / "runs" / f"{model}-pretrain{suffix}"
 
     @property
     def pretraining(self) -> list[tuple[str, float]]:
         """``(model, human share)`` of every pretraining run, in order."""
-        methods = [m for m in (*self.plan.methods, *self.plan.scaling_methods) if m.pretrained]
+        methods = [m for m, _ in self.plan.runs if m.pretrained]
         return list(dict.fromkeys((m.model, m.human_share) for m in sorted(methods, key=lambda m: m.model)))
-
-    @property
-    def runs(self) -> list[tuple[Method, int]]:
-        """``(method, robot set size)`` of every training run, in the order they are trained and evaluated: every
-        method on every set, then the data-scaling runs on the largest."""
-        main = [(m, n) for n in self.plan.robot_sets for m in self.plan.methods]
-        return main + [(m, self.plan.robot_sets[-1]) for m in self.plan.scaling_methods]
 
     def run_dir(self, method: Method, size: int) -> Path:
         return self.out / "runs" / f"{method.key}-{size}"
@@ -129,7 +121,7 @@ def run_experiment(experiment: Experiment) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     _check_plan(experiment)
     atomic.write_text(out / PLAN_FILE, json.dumps(experiment.to_dict(), indent=1) + "\n")
-    pretraining, shares, runs = experiment.pretraining, plan.human_shares, experiment.runs
+    pretraining, shares, runs = experiment.pretraining, plan.human_shares, plan.runs
     stages = StageLog(out, total=int(plan.needs_human) + int(bool(shares)) + 1 + len(pretraining) + len(runs) + 2)
 
     if plan.needs_human:
@@ -225,7 +217,7 @@ def evaluated(experiment: Experiment) -> bool:
     path = experiment.out / EVAL_DIR / JSON_FILE
     if not path.exists():
         return False
-    plan, runs = experiment.plan, experiment.runs
+    plan, runs = experiment.plan, experiment.plan.runs
     results = [experiment.run_dir(m, n) / RESULT_FILE for m, n in runs]
     if not all(r.exists() and r.stat().st_mtime_ns <= path.stat().st_mtime_ns for r in results):
         return False
