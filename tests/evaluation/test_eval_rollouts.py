@@ -148,7 +148,12 @@ def test_h2l_eval_writes_the_report(trained: dict[str, Path]) -> None:
     data = json.loads((out / "eval.json").read_text())
     assert data["checkpoints"][0]["metrics"]["id"]["rollouts"] == 1
     assert data["checkpoints"][0]["metrics"]["ood"]["rollouts"] == 0
+    assert data["settings"]["stop_on_loss"] is True
     assert (out / "summary.md").is_file()
+    lost = trained["root"] / "cli-lost"
+    code = h2l_eval("--checkpoint", f"smoke={trained['checkpoint']}", "--rollouts", "1", "--ood-rollouts", "0",
+                    "--max-steps", "4", "--run-lost", "--out", str(lost), "--no-progress")  # fmt: skip
+    assert code == 0 and json.loads((lost / "eval.json").read_text())["settings"]["stop_on_loss"] is False
 
 
 @pytest.mark.parametrize(
@@ -207,3 +212,25 @@ def test_a_success_is_filmed_where_the_filmed_rollouts_all_failed(tmp_path: Path
     assert [r for i, r in enumerate(filmed) if i != 1] == [r for i, r in enumerate(records) if i != 1]
     assert film_first_success(EvalConfig(config.checkpoints, config.out, videos=0), jobs, records, run) == records
     assert len(asked) == 1
+
+
+def test_a_lost_episode_ends_the_rollout_there(trained: dict[str, Path], monkeypatch: pytest.MonkeyPatch) -> None:
+    from human2locoman.tasks.toy_collection import ToyCollection
+
+    calls = {"n": 0}
+
+    def lost_after_three(self: ToyCollection, env: Any, plan: Any) -> str | None:
+        calls["n"] += 1
+        return "the toy fell" if calls["n"] >= 3 else None
+
+    monkeypatch.setattr(ToyCollection, "lost", lost_after_three)
+    records = {}
+    for stop in (True, False):
+        calls["n"] = 0
+        rollout = RolloutConfig(mode=MODE, max_steps=STEPS, replan_every=4, stop_on_loss=stop)
+        config = EvalConfig({"smoke": trained["checkpoint"]}, trained["root"] / f"lost-{stop}", rollout, 1, 0,
+                            seed=11, progress=False)  # fmt: skip
+        records[stop] = evaluate(config).checkpoints[0].records[0]
+    assert records[True].steps == 3 and records[True].explanation.endswith("; ended early: the toy fell")
+    assert records[False].steps == STEPS and "ended early" not in records[False].explanation
+    assert not records[True].success and calls["n"] == 0

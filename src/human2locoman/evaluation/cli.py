@@ -38,6 +38,9 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--ensemble", type=float, default=None, metavar="M",
                         help="temporal ensembling, weights exp(-M i) (default: off)")  # fmt: skip
+    parser.add_argument(
+        "--run-lost", action="store_true", help="run a lost episode (a toy on the floor) on to --max-steps"
+    )
     parser.add_argument("--device", default="cpu", help="torch device for the policies (default: cpu)")
     parser.add_argument("--out", type=Path, required=True, help="directory for the report")
     parser.add_argument("--overwrite", action="store_true", help="replace the report of an earlier run in --out")
@@ -64,6 +67,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         max_steps=args.max_steps,
         replan_every=args.replan,
         ensemble_decay=args.ensemble,
+        stop_on_loss=not args.run_lost,
         task_config=args.task_config,
         device=args.device,
     )

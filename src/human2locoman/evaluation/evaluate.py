@@ -298,6 +298,7 @@ def evaluate(config: EvalConfig) -> EvalResult:
         "replan_every": c.replan_every,
         "ensemble_decay": c.ensemble_decay,
         "stop_on_success": c.stop_on_success,
+        "stop_on_loss": c.stop_on_loss,
         "task_config": None if c.task_config is None else str(c.task_config),
         "val_data": None if config.val_data is None else str(config.val_data),
         "object_sets": dict(SPLITS),

@@ -3,7 +3,7 @@
 Per rollout: the task samples the episode's placements from the seed; the env resets with them (the
 same seed randomises the robot's reset pose); a synchronous ``PolicyRunner`` (inference inside the tick,
 so a seed gives one result) ticks up to ``max_steps`` while the task's substep monitor scores every step;
-the rollout ends early once every substep is done (``stop_on_success``).
+the rollout ends early once every substep is done (``stop_on_success``) or the episode is lost (``stop_on_loss``).
 
 Splits: ``id`` uses the task's ``robot`` object set (the objects of the robot demonstrations), ``ood`` its
 ``ood`` set; ``select`` (choosing a checkpoint, ``evaluation.selection``) the ``robot`` set on seeds of its own.
@@ -16,7 +16,7 @@ Heavy modules (torch, mujoco) are imported inside :class:`RolloutSession`, so wo
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -50,7 +50,9 @@ def rollout_seeds(base_seed: int, split: str, count: int) -> list[int]:
 class RolloutConfig:
     """How rollouts run: ``task`` in ``mode`` at ``fps`` for at most ``max_steps`` control steps; the runner
     re-plans every ``replan_every`` steps (None: the checkpoint's own, ``pretrained.replan_every_of``) with optional
-    temporal ensembling ``ensemble_decay``; ``task_config``: a task YAML instead of the bundled one."""
+    temporal ensembling ``ensemble_decay``; a rollout ends once every substep is done (``stop_on_success``) or once
+    the task says it can no longer succeed (``stop_on_loss``, ``Task.lost``: a failure either way, and far fewer
+    steps than running a lost episode to the limit); ``task_config``: a task YAML instead of the bundled one."""
 
     task: str = "toy_collection"
     mode: str = "unimanual-right"
@@ -59,6 +61,7 @@ class RolloutConfig:
     replan_every: int | None = None
     ensemble_decay: float | None = None
     stop_on_success: bool = True
+    stop_on_loss: bool = True
     task_config: Path | None = None
     device: str = "cpu"
 
@@ -232,6 +235,7 @@ def closed_loop(
     frames: list[np.ndarray] = []
     commands: list[np.ndarray] = []
     proprio: list[dict[str, np.ndarray]] = []
+    lost: str | None = None
     try:
         runner.reset(seed)
         for _ in range(config.max_steps):
@@ -243,9 +247,15 @@ def closed_loop(
                 proprio.append(dict((runner.observation or {})["proprio"]))
             if config.stop_on_success and done.all():
                 break
+            lost = task.lost(env, plan) if config.stop_on_loss else None
+            if lost is not None:
+                break
     finally:
         runner.close()
-    return RolloutOutcome(monitor.result(), frames, commands, proprio)
+    result = monitor.result()
+    if lost is not None:
+        result = replace(result, explanation=f"{result.explanation}; ended early: {lost}")
+    return RolloutOutcome(result, frames, commands, proprio)
 
 
 def robot_embodiment_name(mode: str) -> str:

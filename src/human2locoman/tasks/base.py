@@ -362,6 +362,11 @@ class Task(abc.ABC):
         """Whether each substep's condition (a bool, or ``{part: bool}``, see :class:`SubstepMonitor`) holds in
         the simulator now, and a reason for each that does not."""
 
+    def lost(self, env: H2LEnv, plan: EpisodePlan) -> str | None:
+        """Why the episode can no longer succeed (e.g. its object fell to the floor), or None while it can; a
+        rollout ends there (``RolloutConfig.stop_on_loss``). The default: it always can."""
+        return None
+
     def monitor(self) -> SubstepMonitor:
         return SubstepMonitor(self.substeps)
 

@@ -31,6 +31,10 @@ from human2locoman.tasks.base import (
     sample_positions,
 )
 
+FALLEN_M = 0.05
+"""How far below its resting height a toy outside the basket counts as fallen (every layout rests its toys at least
+12 cm above the floor)."""
+
 if TYPE_CHECKING:
     from human2locoman.sim.env import H2LEnv
 
@@ -76,6 +80,10 @@ class Basket:
         """True when ``point (3,)`` is within the inner walls and below the rim."""
         inside = np.all(np.abs(np.asarray(point[:2]) - self.center) <= self.half)
         return bool(inside and self.z - 0.01 <= point[2] <= self.z + self.height)
+
+    def over(self, point: np.ndarray) -> bool:
+        """True when ``point (3,)`` is above the basket's outer footprint, walls included, at any height."""
+        return bool(np.all(np.abs(np.asarray(point[:2]) - self.center) <= np.asarray(self.half) + self.wall))
 
     def drop_point(self) -> np.ndarray:
         """``(3,)`` the centre of the opening at rim height."""
@@ -178,6 +186,17 @@ class ToyCollection(Task):
                 where = "in the basket" if in_basket else "outside the basket"
                 why["release"] = f"{toy.name} {where} at {np.round(position, 3).tolist()}, {gap * 100:.1f} cm from hand"
         return {"grasp": grasped, "release": released}, why
+
+    def lost(self, env: H2LEnv, plan: EpisodePlan) -> str | None:
+        """A toy more than ``FALLEN_M`` below its resting height, not over the basket and not in its hand has
+        fallen to the floor, out of every demonstration's reach."""
+        for hand, toy in plan.targets.items():
+            position = body_position(env, toy.name)
+            drop = plan.object_poses[toy.name][2] - position[2]
+            held = np.linalg.norm(position - grasp_point(env, hand)) <= self.grasp_distance
+            if drop > FALLEN_M and not held and not self.layout.basket.over(position):
+                return f"{toy.name} fell {drop * 100:.1f} cm off its support, outside the basket"
+        return None
 
 
 def _mirrored(spec: ObjectSpec) -> ObjectSpec:
