@@ -5,9 +5,9 @@ checkpoints (``keep_checkpoints``) can be judged where it matters: every candida
 ``rollouts`` episodes of the ``select`` split (in distribution, seeds disjoint from the evaluation's), and
 the latest checkpoint whose successes are within ``margin`` of the most successful's is chosen. The margin
 is there because the learning curves still rise where the runs end and a handful of rollouts cannot tell one
-success apart from noise: with 8 rollouts a step at 4/8 and one at 3/8 are equally likely to be the better, and
-the quick experiment's earlier step that won by one (4/8 against 3/8) made 1/24 where the later made more
-(docs/cpu-recipe.md). The successes by step are also the run's learning curve.
+success apart from noise: with 8 rollouts a step at 4/8 cannot be told from one at 3/8, and the quick
+experiment's earlier step that won by one (4/8 against 3/8) then made 1/24 (docs/cpu-recipe.md). The successes
+by step are also the run's learning curve.
 """
 
 from __future__ import annotations
