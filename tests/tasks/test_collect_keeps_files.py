@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
+from conftest import staged_outcomes
 
 from human2locoman.data.episode import read_episode, write_episode
 from human2locoman.data.synthetic import make_episode
-from human2locoman.tasks.collect import CollectConfig, collect
+from human2locoman.tasks.collect import CollectConfig, EpisodeOutcome, collect
 
 
 @pytest.mark.usefixtures("fake_demonstrations")
@@ -24,3 +27,25 @@ def test_an_unreadable_episode_is_moved_aside_and_the_new_one_numbered_in_its_pl
     assert int(read_episode(out / "episode_1.hdf5").metadata["seed"]) == 7
     [aside] = out.glob("episode_1.hdf5.unreadable-*")
     assert aside.read_bytes() == truncated
+
+
+def test_the_dart_noise_gets_more_tries_per_demonstration(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """At a yield of one seed in five (the bimanual DART yield is 18 %), 3 tries per wanted demonstration fall
+    short and 10 do not."""
+    from dataclasses import replace
+
+    from human2locoman.tasks import collect as collect_module
+    from human2locoman.tasks.base import TaskResult
+
+    def one_in_five(config: CollectConfig, stage: Path, seeds: list[int]) -> Iterator[EpisodeOutcome]:
+        for outcome in staged_outcomes(config, stage, seeds):
+            if outcome.seed % 5:
+                yield replace(outcome, result=TaskResult(("grasp",), np.zeros((4, 1), dtype=bool), "missed"), path=None)
+            else:
+                yield outcome
+
+    monkeypatch.setattr(collect_module, "_outcomes", one_in_five)
+    clean = collect(CollectConfig(episodes=4, out=tmp_path / "clean", progress=False))
+    noisy = collect(CollectConfig(episodes=4, out=tmp_path / "noisy", action_noise=0.01, progress=False))
+    assert len(clean) == 3 * 4 and sum(e["success"] for e in clean) == 3
+    assert sum(e["success"] for e in noisy) == 4 and len(noisy) == 16

@@ -50,7 +50,10 @@ killed runs and removed by the next."""
 PR_SET_PDEATHSIG = 1
 """Linux ``prctl`` option: the signal a process gets when its parent dies."""
 MAX_TRIES_FACTOR = 3
-"""At most this many seeds per requested episode are tried before giving up."""
+"""At most this many seeds per requested episode are tried before giving up ..."""
+NOISY_TRIES_FACTOR = 10
+"""... or this many under ``action_noise``: the 1 cm DART noise keeps 40-48 % of the unimanual toy-collection
+demonstrations and 18 % of the bimanual ones (32 of 180 seeds), short of a 60-demonstration set at 3 tries."""
 MAX_ACTION_NOISE = 0.05
 """The largest ``--action-noise`` accepted, metres."""
 NOISE_CORRELATION_S = 0.5
@@ -90,6 +93,11 @@ class CollectConfig:
             raise ConfigError(f"--fps must be positive, got {self.fps}")
         if not (np.isfinite(self.action_noise) and 0.0 <= self.action_noise <= MAX_ACTION_NOISE):
             raise ConfigError(f"--action-noise must be in [0, {MAX_ACTION_NOISE}] m, got {self.action_noise}")
+
+    @property
+    def tries_per_episode(self) -> int:
+        """Seeds tried per requested episode before giving up (more under the DART noise, which fails more)."""
+        return NOISY_TRIES_FACTOR if self.action_noise > 0 else MAX_TRIES_FACTOR
 
 
 class CommandNoise:
@@ -287,7 +295,7 @@ def collect(config: CollectConfig) -> list[dict[str, Any]]:
     if wanted <= 0:
         LOG.info("%s already holds %d successful demonstrations", out, have)
         return entries
-    limit = config.seed + MAX_TRIES_FACTOR * config.episodes
+    limit = config.seed + config.tries_per_episode * config.episodes
     seeds = [s for s in range(config.seed, limit) if s not in done]
     progress = _progress(wanted, config.progress)
     stage = _fresh_stage(out)
