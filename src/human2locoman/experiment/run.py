@@ -217,7 +217,8 @@ def evaluated(experiment: Experiment) -> bool:
     path = experiment.out / EVAL_DIR / JSON_FILE
     if not path.exists():
         return False
-    plan, runs = experiment.plan, experiment.plan.runs
+    plan = experiment.plan
+    runs = plan.runs
     results = [experiment.run_dir(m, n) / RESULT_FILE for m, n in runs]
     if not all(r.exists() and r.stat().st_mtime_ns <= path.stat().st_mtime_ns for r in results):
         return False

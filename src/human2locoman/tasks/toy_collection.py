@@ -9,6 +9,7 @@ toys each is a part that may happen at its own time.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -172,11 +173,7 @@ class ToyCollection(Task):
     def conditions(self, env: H2LEnv, plan: EpisodePlan) -> tuple[dict[str, Any], dict[str, str]]:
         """Per toy (a part of each substep): held now, and in the basket and let go now."""
         grasped, released, why = {}, {}, {}
-        for hand, toy in plan.targets.items():
-            position = body_position(env, toy.name)
-            rest_z = plan.object_poses[toy.name][2]
-            gap = float(np.linalg.norm(position - grasp_point(env, hand)))
-            lifted = position[2] - rest_z
+        for hand, toy, position, lifted, gap in _toy_states(env, plan):
             in_basket = self.layout.basket.contains(position)
             grasped[toy.name] = bool(lifted >= self.grasp_lift and gap <= self.grasp_distance)
             released[toy.name] = bool(in_basket and gap > self.grasp_distance)
@@ -190,13 +187,20 @@ class ToyCollection(Task):
     def lost(self, env: H2LEnv, plan: EpisodePlan) -> str | None:
         """A toy more than ``FALLEN_M`` below its resting height, not over the basket and not in its hand has
         fallen to the floor, out of every demonstration's reach."""
-        for hand, toy in plan.targets.items():
-            position = body_position(env, toy.name)
-            drop = plan.object_poses[toy.name][2] - position[2]
-            held = np.linalg.norm(position - grasp_point(env, hand)) <= self.grasp_distance
-            if drop > FALLEN_M and not held and not self.layout.basket.over(position):
-                return f"{toy.name} fell {drop * 100:.1f} cm off its support, outside the basket"
+        for _, toy, position, lifted, gap in _toy_states(env, plan):
+            held = gap <= self.grasp_distance
+            if -lifted > FALLEN_M and not held and not self.layout.basket.over(position):
+                return f"{toy.name} fell {-lifted * 100:.1f} cm off its support, outside the basket"
         return None
+
+
+def _toy_states(env: H2LEnv, plan: EpisodePlan) -> Iterator[tuple[str, Item, np.ndarray, float, float]]:
+    """Per target toy: its hand, the toy, its ``(3,)`` position, its height above its resting height and its
+    distance from its hand's grasp point (m)."""
+    for hand, toy in plan.targets.items():
+        position = body_position(env, toy.name)
+        lifted = float(position[2] - plan.object_poses[toy.name][2])
+        yield hand, toy, position, lifted, float(np.linalg.norm(position - grasp_point(env, hand)))
 
 
 def _mirrored(spec: ObjectSpec) -> ObjectSpec:
