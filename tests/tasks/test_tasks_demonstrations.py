@@ -23,8 +23,8 @@ HUMAN_SEEDS, HUMAN_AT_LEAST = range(6), 5
 images on AMD (EPYC): unimanual-right 30/30 (seeds 0-29), bimanual 20/20 (0-19); on Intel (benchmarks/RESULTS.md):
 20/20 in every mode (0-19)."""
 ROBOT_SEEDS, ROBOT_AT_LEAST = range(4), 3
-"""LocoMan's on at least 3 of seeds 0-3. Measured on AMD: unimanual-right 20/20, bimanual 20/20 (seeds 0-19); on
-Intel: 20/20 in every mode."""
+"""LocoMan's on at least 3 of seeds 0-3. Measured on AMD: unimanual-right 20/20, bimanual 20/20 (seeds 0-19) and,
+with the right hand always first, 20 of 21 (seeds 300000-300020); on Intel: 20/20 in every mode."""
 MISS_M, MISS_AT_LEAST = 0.01, 3
 """LocoMan's toy grasp, centred between its jaws, takes a 1 cm lateral reach error either way on at least 3 of
 seeds 0-3. Measured on AMD (seeds 5000-5011, unimanual-right): 11/12 at -1 cm and 12/12 at +1 cm; with the toy

@@ -110,9 +110,10 @@ class ExperimentPlan:
     ``select_rollouts``: each robot-data run keeps a checkpoint every ``checkpoint_every`` steps and the one
     evaluated is the most successful in that many rollouts of the ``select`` split (``evaluation.selection``;
     0: the last checkpoint), or the latest within ``select_margin`` successes of the most successful
-    (:func:`.selection.choose_step`); ``paper_human_fraction``: None keeps ``human_episodes``, ``robot_sets`` and
-    ``max_steps`` for every task, a fraction takes a task's robot-set sizes from the paper, that fraction of its
-    human trajectories and the task's rollout time limit (:data:`.paper.PAPER_TASKS`, :meth:`for_task`);
+    (:func:`human2locoman.evaluation.selection.choose_step`); ``paper_human_fraction``: None keeps
+    ``human_episodes``, ``robot_sets`` and ``max_steps`` for every task, a fraction takes a task's robot-set
+    sizes from the paper, that fraction of its human trajectories and the task's rollout time limit
+    (:data:`.paper.PAPER_TASKS`, :meth:`for_task`);
     ``human_shares``: fractions of the human set on which each pretrained method is pretrained again and
     finetuned on the largest robot set (:attr:`runs`).
     """

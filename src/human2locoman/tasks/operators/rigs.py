@@ -168,8 +168,10 @@ class RobotRig:
     """Kneeling, the hand first rises by this much so that the palm (behind and below the grasp centre) clears
     the objects on its way."""
     hands_take_turns = False
-    """Kneeling, the front feet collide when both grippers are near the middle: one hand waits to carry its
-    toy over until the other has left the basket."""
+    """Kneeling, the front feet collide when both grippers are near the middle: the left hand waits over its toy
+    until the right has carried its own over and left the basket. The order is fixed: drawn at random, nothing at
+    the hover would tell a policy which hand moves first (docs/cpu-recipe.md). Picking the left toy up while the
+    right carries knocks the toys off (21 of 41 seeds failed)."""
     close_s = 0.35
     """The jaw stops on a toy in about 0.2 s. A longer wait, with nothing in the observation to time it, is one a
     policy trained on it stalls in (docs/cpu-recipe.md)."""

@@ -35,11 +35,8 @@ def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: H2LEnv)
         widths = {hand: _width_across_y(toy, yaws[hand]) for hand, toy in plan.targets.items()}
         rig = RobotRig(env, centre_in_jaws=True)
     to_unified = geometry.pose_inverse(env.agent.unified_frame)
-    hands = list(plan.targets)
-    if rig.hands_take_turns:
-        hands = [hands[i] for i in rng.permutation(len(hands))]
     paths, styles, basket_free_s = {}, {}, 0.0
-    for hand in hands:
+    for hand in plan.targets:
         toy = plan.targets[hand]
         style = Style.draw(rng, rig.hover, rig.reach_error_m, rig.carry_arc)
         grasp = rig.grasp_target(hand, env.object_pose(toy.name)[:3], widths[hand])
