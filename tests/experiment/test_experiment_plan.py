@@ -44,6 +44,7 @@ def test_presets_are_valid_and_grow_from_smoke_to_full() -> None:
         {"workers": 0},
         {"paper_human_fraction": 0.0},
         {"paper_human_fraction": 1.5},
+        {"bimanual_steps_scale": 0},
     ],
 )
 def test_plan_rejects_bad_settings(change: dict) -> None:
@@ -68,6 +69,10 @@ def test_quick_and_full_take_each_tasks_robot_sets_and_scaled_human_data_from_th
     assert full.human_episodes == paper.human_episodes and quick.human_episodes == round(paper.human_episodes / 3)
     assert quick.max_steps / quick.fps == full.max_steps / full.fps == paper.rollout_s
     assert full.methods == MAIN_METHODS + ABLATION_METHODS
+    # two arms train twice as long in the quick plan; the full plan keeps the paper's steps
+    scale = 2 if mode == "bimanual" else 1
+    assert quick.train_steps == scale * PLANS["quick"].train_steps and quick.pretrain_steps is None
+    assert full.train_steps == PLANS["full"].train_steps
     # the fixed-size presets keep their own sizes for every task
     for name in ("smoke", "demo", "demo-smoke"):
         assert get_plan(name, task=task, mode=mode) == PLANS[name]

@@ -115,7 +115,9 @@ class ExperimentPlan:
     sizes from the paper, that fraction of its human trajectories and the task's rollout time limit
     (:data:`.paper.PAPER_TASKS`, :meth:`for_task`);
     ``human_shares``: fractions of the human set on which each pretrained method is pretrained again and
-    finetuned on the largest robot set (:attr:`runs`).
+    finetuned on the largest robot set (:attr:`runs`); ``bimanual_steps_scale``: where the plan is sized for a
+    bimanual task of the paper, its ``train_steps`` and ``pretrain_steps`` times this (two arms' actions and
+    longer episodes: MXT-Scratch on TC-Bi made 3/16 at 2,000 steps and 10/16 at 4,000, docs/cpu-recipe.md).
     """
 
     name: str
@@ -140,6 +142,7 @@ class ExperimentPlan:
     select_margin: int = 0
     paper_human_fraction: float | None = None
     human_shares: tuple[float, ...] = ()
+    bimanual_steps_scale: int = 1
 
     def __post_init__(self) -> None:
         if self.human_episodes < 2:
@@ -173,6 +176,8 @@ class ExperimentPlan:
             )
         if self.select_rollouts < 0 or self.select_margin < 0:
             raise ConfigError(f"experiment plan {self.name}: select_rollouts and select_margin must be >= 0")
+        if self.bimanual_steps_scale < 1:
+            raise ConfigError(f"experiment plan {self.name}: bimanual_steps_scale must be >= 1")
         if self.videos < 0 or self.workers < 1:
             raise ConfigError(f"experiment plan {self.name}: videos must be >= 0 and workers >= 1")
         shares = self.human_shares
@@ -186,14 +191,18 @@ class ExperimentPlan:
 
     def for_task(self, task: str, mode: str) -> ExperimentPlan:
         """The plan sized for ``task`` in ``mode``: the paper's robot sets, a ``paper_human_fraction`` of its human
-        trajectories and the task's rollout time limit where the plan says so and the paper ran the pair; else this
-        plan unchanged."""
+        trajectories, the task's rollout time limit and, for two arms, ``bimanual_steps_scale`` times the training
+        steps where the plan says so and the paper ran the pair; else this plan unchanged."""
         data = paper_task(task, mode)
         if self.paper_human_fraction is None or data is None:
             return self
         human = share_episodes(self.paper_human_fraction, data.human_episodes)
-        steps = round(data.rollout_s * self.fps)
-        return replace(self, human_episodes=human, robot_sets=data.robot_sets, max_steps=steps)
+        scale = self.bimanual_steps_scale if mode == "bimanual" else 1
+        train, pretrain = (None if n is None else n * scale for n in (self.train_steps, self.pretrain_steps))
+        return replace(
+            self, human_episodes=human, robot_sets=data.robot_sets, max_steps=round(data.rollout_s * self.fps),
+            train_steps=train, pretrain_steps=pretrain,
+        )  # fmt: skip
 
     @property
     def needs_human(self) -> bool:
@@ -233,6 +242,7 @@ class ExperimentPlan:
             "select_margin": self.select_margin,
             "paper_human_fraction": self.paper_human_fraction,
             "human_shares": list(self.human_shares),
+            "bimanual_steps_scale": self.bimanual_steps_scale,
         }
 
 
@@ -253,7 +263,7 @@ PLANS = {
     "quick": ExperimentPlan(
         "quick", human_episodes=100, robot_sets=(20, 40), training="quick", train_steps=2000, rollouts=24,
         ood_rollouts=12, max_steps=360, videos=2, workers=2, lr_scale=6.0, robot_action_noise=0.01,
-        select_rollouts=8, select_margin=1, paper_human_fraction=1 / 3,
+        select_rollouts=8, select_margin=1, paper_human_fraction=1 / 3, bimanual_steps_scale=2,
     ),
     "full": ExperimentPlan(
         "full", human_episodes=300, robot_sets=(20, 40), training="full", rollouts=24, ood_rollouts=12,
