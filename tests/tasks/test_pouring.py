@@ -6,12 +6,14 @@ import os
 
 import numpy as np
 import pytest
+from conftest import Scenes, Teleport
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from human2locoman.errors import ConfigError
 from human2locoman.sim.scene import object_body_name
-from human2locoman.tasks.base import grasp_point
+from human2locoman.tasks import pouring
+from human2locoman.tasks.base import FALLEN_M, grasp_point
 from human2locoman.tasks.pouring import Pouring
 from human2locoman.tasks.registry import load_config, make_task
 
@@ -171,3 +173,30 @@ def test_a_handle_is_a_box_on_the_cup_back_standing_on_its_base() -> None:
         assert handle.pos[2] - handle.size[2] == pytest.approx(-cup.half_height), "it stands on the cup's base"
         front = handle.pos[0] + handle.size[0]
         assert -cup.radius < front < -(cup.radius - cavity.wall), "it reaches into the back wall, not the cavity"
+
+
+@pytest.mark.parametrize("body", ["human", "locoman"])
+def test_a_cup_or_the_ball_off_the_table_loses_the_episode(
+    scenes: Scenes, teleport: Teleport, monkeypatch: pytest.MonkeyPatch, body: str
+) -> None:
+    task, env = scenes("pouring", body, "bimanual")
+    assert isinstance(task, Pouring)
+    plan = task.sample_episode(5)
+    env.reset(seed=5, options={"object_poses": plan.object_poses})
+    assert task.lost(env, plan) is None, "at rest on the table, the ball in the source cup"
+    ball, cup = plan.targets["ball"], plan.targets["right"]
+    beside_the_table = np.array([0.5, 1.0, 0.05])
+    teleport(env, ball.name, beside_the_table)
+    reason = task.lost(env, plan)
+    assert reason is not None and ball.name in reason and "out of both cups" in reason
+    teleport(env, ball.name, np.asarray(plan.object_poses[ball.name][:3]))
+    rest = np.asarray(plan.object_poses[cup.name][:3])
+    teleport(env, cup.name, rest - np.array([0.0, 0.0, FALLEN_M / 2]))
+    assert task.lost(env, plan) is None, "less than FALLEN_M below where it rested"
+    teleport(env, cup.name, beside_the_table)
+    reason = task.lost(env, plan)
+    assert reason is not None and cup.name in reason and "off the table" in reason
+    monkeypatch.setattr(pouring, "grasp_point", lambda env, hand: beside_the_table)
+    assert task.lost(env, plan) is None, "low, but in its hand"
+    teleport(env, ball.name, beside_the_table)
+    assert task.ball_in(env, cup, ball) and task.lost(env, plan) is None, "low, but in a cup in its hand"

@@ -371,6 +371,11 @@ class Task(abc.ABC):
         return SubstepMonitor(self.substeps)
 
 
+FALLEN_M = 0.05
+"""How far below its resting height an object out of every hand counts as fallen off its support (every layout
+rests its objects at least 12 cm above the floor, on a platform or a table)."""
+
+
 def body_position(env: H2LEnv, name: str) -> np.ndarray:
     """``(3,)`` world position of task object ``name``."""
     return np.array(env.data.xpos[env.model.body(object_body_name(name)).id])

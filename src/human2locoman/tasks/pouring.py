@@ -28,6 +28,7 @@ from human2locoman.contract import HANDS
 from human2locoman.errors import ConfigError
 from human2locoman.sim.scene import GeomPart, ObjectSpec, hollow_cylinder_parts
 from human2locoman.tasks.base import (
+    FALLEN_M,
     Area,
     EpisodePlan,
     Item,
@@ -242,3 +243,19 @@ class Pouring(Task):
         if placed and not poured:
             placed, why["place"] = False, f"{ball.name} left {receiver.name}"
         return {"pick_up": held, "pour": poured, "place": placed}, why
+
+    def lost(self, env: H2LEnv, plan: EpisodePlan) -> str | None:
+        """A cup out of its hand, or the ball out of both cups, more than ``FALLEN_M`` below where it rested has
+        fallen off the table."""
+        targets = plan.targets
+        for hand in HANDS:
+            cup = targets[hand]
+            position = body_position(env, cup.name)
+            drop = plan.object_poses[cup.name][2] - position[2]
+            if drop > FALLEN_M and np.linalg.norm(position - grasp_point(env, hand)) > self.grasp_distance:
+                return f"{cup.name} fell {drop * 100:.1f} cm off the table"
+        ball = targets["ball"]
+        drop = plan.object_poses[ball.name][2] - body_position(env, ball.name)[2]
+        if drop > FALLEN_M and not any(self.ball_in(env, targets[hand], ball) for hand in HANDS):
+            return f"{ball.name} fell {drop * 100:.1f} cm, out of both cups"
+        return None

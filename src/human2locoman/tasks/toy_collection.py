@@ -19,6 +19,7 @@ from human2locoman.contract import active_hands, check_mode
 from human2locoman.errors import ConfigError
 from human2locoman.sim.scene import ObjectSpec
 from human2locoman.tasks.base import (
+    FALLEN_M,
     Area,
     EpisodePlan,
     Item,
@@ -31,10 +32,6 @@ from human2locoman.tasks.base import (
     park_pose,
     sample_positions,
 )
-
-FALLEN_M = 0.05
-"""How far below its resting height a toy outside the basket counts as fallen (every layout rests its toys at least
-12 cm above the floor)."""
 
 if TYPE_CHECKING:
     from human2locoman.sim.env import H2LEnv
