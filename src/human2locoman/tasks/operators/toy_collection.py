@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from human2locoman import geometry
+from human2locoman.contract import HANDS
 from human2locoman.tasks.base import EpisodePlan, Item
 from human2locoman.tasks.operators.motion import HandPath, Style
 from human2locoman.tasks.operators.rigs import HumanRig, PathOperator, Rig, RobotRig
@@ -36,7 +37,7 @@ def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: H2LEnv)
         rig = RobotRig(env, centre_in_jaws=True)
     to_unified = geometry.pose_inverse(env.agent.unified_frame)
     paths, styles, basket_free_s = {}, {}, 0.0
-    for hand in plan.targets:
+    for hand in (h for h in HANDS if h in plan.targets):  # the right hand first: hands that take turns keep it
         toy = plan.targets[hand]
         style = Style.draw(rng, rig.hover, rig.reach_error_m, rig.carry_arc)
         grasp = rig.grasp_target(hand, env.object_pose(toy.name)[:3], widths[hand])
