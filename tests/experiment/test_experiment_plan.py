@@ -45,6 +45,7 @@ def test_presets_are_valid_and_grow_from_smoke_to_full() -> None:
         {"paper_human_fraction": 0.0},
         {"paper_human_fraction": 1.5},
         {"bimanual_steps_scale": 0},
+        {"task_action_noise": (("scooping", 0.2),)},
     ],
 )
 def test_plan_rejects_bad_settings(change: dict) -> None:
@@ -73,6 +74,8 @@ def test_quick_and_full_take_each_tasks_robot_sets_and_scaled_human_data_from_th
     scale = 2 if mode == "bimanual" else 1
     assert quick.train_steps == scale * PLANS["quick"].train_steps and quick.pretrain_steps is None
     assert full.train_steps == PLANS["full"].train_steps
+    # the DART noise is smaller where the operator keeps too few demonstrations under 1 cm (scooping 2 of 74 seeds)
+    assert quick.robot_action_noise == (0.005 if task in ("scooping", "pouring") else 0.01)
     # the fixed-size presets keep their own sizes for every task
     for name in ("smoke", "demo", "demo-smoke"):
         assert get_plan(name, task=task, mode=mode) == PLANS[name]

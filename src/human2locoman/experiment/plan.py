@@ -117,7 +117,9 @@ class ExperimentPlan:
     ``human_shares``: fractions of the human set on which each pretrained method is pretrained again and
     finetuned on the largest robot set (:attr:`runs`); ``bimanual_steps_scale``: where the plan is sized for a
     bimanual task of the paper, its ``train_steps`` and ``pretrain_steps`` times this (two arms' actions and
-    longer episodes: MXT-Scratch on TC-Bi made 3/16 at 2,000 steps and 10/16 at 4,000, docs/cpu-recipe.md).
+    longer episodes: MXT-Scratch on TC-Bi made 3/16 at 2,000 steps and 10/16 at 4,000, docs/cpu-recipe.md);
+    ``task_action_noise``: ``(task, metres)`` pairs, the DART noise of a task whose scripted operator keeps too few
+    demonstrations under ``robot_action_noise``, where the plan is sized for a task of the paper.
     """
 
     name: str
@@ -143,6 +145,7 @@ class ExperimentPlan:
     paper_human_fraction: float | None = None
     human_shares: tuple[float, ...] = ()
     bimanual_steps_scale: int = 1
+    task_action_noise: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         if self.human_episodes < 2:
@@ -162,8 +165,9 @@ class ExperimentPlan:
             steps = getattr(self, name)
             if steps is not None and steps < 1:
                 raise ConfigError(f"experiment plan {self.name}: {name} must be >= 1 or None")
-        if not 0.0 <= self.robot_action_noise <= 0.05:
-            raise ConfigError(f"experiment plan {self.name}: robot_action_noise must be in [0, 0.05] m")
+        for noise in (self.robot_action_noise, *(m for _, m in self.task_action_noise)):
+            if not 0.0 <= noise <= 0.05:
+                raise ConfigError(f"experiment plan {self.name}: action noise must be in [0, 0.05] m, got {noise}")
         if self.rollouts < 0 or self.ood_rollouts < 0 or self.rollouts + self.ood_rollouts == 0:
             raise ConfigError(f"experiment plan {self.name}: rollouts and ood_rollouts must be >= 0, not both 0")
         if self.max_steps < 1 or not self.fps > 0:
@@ -191,17 +195,19 @@ class ExperimentPlan:
 
     def for_task(self, task: str, mode: str) -> ExperimentPlan:
         """The plan sized for ``task`` in ``mode``: the paper's robot sets, a ``paper_human_fraction`` of its human
-        trajectories, the task's rollout time limit and, for two arms, ``bimanual_steps_scale`` times the training
-        steps where the plan says so and the paper ran the pair; else this plan unchanged."""
+        trajectories, the task's rollout time limit, its ``task_action_noise`` and, for two arms,
+        ``bimanual_steps_scale`` times the training steps where the plan says so and the paper ran the pair; else
+        this plan unchanged."""
         data = paper_task(task, mode)
         if self.paper_human_fraction is None or data is None:
             return self
         human = share_episodes(self.paper_human_fraction, data.human_episodes)
         scale = self.bimanual_steps_scale if mode == "bimanual" else 1
         train, pretrain = (None if n is None else n * scale for n in (self.train_steps, self.pretrain_steps))
+        noise = dict(self.task_action_noise).get(task, self.robot_action_noise)
         return replace(
             self, human_episodes=human, robot_sets=data.robot_sets, max_steps=round(data.rollout_s * self.fps),
-            train_steps=train, pretrain_steps=pretrain,
+            train_steps=train, pretrain_steps=pretrain, robot_action_noise=noise,
         )  # fmt: skip
 
     @property
@@ -243,6 +249,7 @@ class ExperimentPlan:
             "paper_human_fraction": self.paper_human_fraction,
             "human_shares": list(self.human_shares),
             "bimanual_steps_scale": self.bimanual_steps_scale,
+            "task_action_noise": dict(self.task_action_noise),
         }
 
 
@@ -264,6 +271,7 @@ PLANS = {
         "quick", human_episodes=100, robot_sets=(20, 40), training="quick", train_steps=2000, rollouts=24,
         ood_rollouts=12, max_steps=360, videos=2, workers=2, lr_scale=6.0, robot_action_noise=0.01,
         select_rollouts=8, select_margin=1, paper_human_fraction=1 / 3, bimanual_steps_scale=2,
+        task_action_noise=(("scooping", 0.005), ("pouring", 0.005)),
     ),
     "full": ExperimentPlan(
         "full", human_episodes=300, robot_sets=(20, 40), training="full", rollouts=24, ood_rollouts=12,
