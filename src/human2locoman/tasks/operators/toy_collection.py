@@ -36,7 +36,9 @@ def toy_collection_operator(task: ToyCollection, plan: EpisodePlan, env: H2LEnv)
         widths = {hand: _width_across_y(toy, yaws[hand]) for hand, toy in plan.targets.items()}
         rig = RobotRig(env, centre_in_jaws=True)
     to_unified = geometry.pose_inverse(env.agent.unified_frame)
-    paths, styles, basket_free_s = {}, {}, 0.0
+    paths: dict[str, HandPath] = {}
+    styles: dict[str, Style] = {}
+    basket_free_s = 0.0
     for hand in (h for h in HANDS if h in plan.targets):  # the right hand first: hands that take turns keep it
         toy = plan.targets[hand]
         style = Style.draw(rng, rig.hover, rig.reach_error_m, rig.carry_arc)
