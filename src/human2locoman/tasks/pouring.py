@@ -43,6 +43,8 @@ from human2locoman.tasks.base import (
 from human2locoman.tasks.shoe_rack import body_rotation
 
 if TYPE_CHECKING:
+    from collections.abc import Iterator
+
     from human2locoman.sim.env import H2LEnv
 
 DEFAULT_WALL_M = 0.003
@@ -217,22 +219,14 @@ class Pouring(Task):
     def conditions(self, env: H2LEnv, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
         targets = plan.targets
         held, placed, why = True, True, {}
-        for hand in HANDS:
-            cup = targets[hand]
-            position = body_position(env, cup.name)
-            rest_z = plan.object_poses[cup.name][2]
-            gap = float(np.linalg.norm(position - grasp_point(env, hand)))
+        for hand, cup, lifted, gap in _cup_states(env, plan):
             tilt = float(geometry.tilt(body_rotation(env, cup.name)))
-            if not (position[2] - rest_z >= self.lift and gap <= self.grasp_distance):
+            if not (lifted >= self.lift and gap <= self.grasp_distance):
                 held = False
-                why["pick_up"] = (
-                    f"{cup.name} lifted {(position[2] - rest_z) * 100:.1f} cm, {gap * 100:.1f} cm from hand"
-                )
-            if not (abs(position[2] - rest_z) <= self.rest_tolerance and tilt <= self.upright_tilt):
+                why["pick_up"] = f"{cup.name} lifted {lifted * 100:.1f} cm, {gap * 100:.1f} cm from hand"
+            if not (abs(lifted) <= self.rest_tolerance and tilt <= self.upright_tilt):
                 placed = False
-                why["place"] = (
-                    f"{cup.name} {(position[2] - rest_z) * 100:+.1f} cm from rest, tilted {np.degrees(tilt):.0f} deg"
-                )
+                why["place"] = f"{cup.name} {lifted * 100:+.1f} cm from rest, tilted {np.degrees(tilt):.0f} deg"
             elif gap <= self.grasp_distance:
                 placed = False
                 why["place"] = f"{cup.name} still in the {hand} hand ({gap * 100:.1f} cm)"
@@ -248,14 +242,21 @@ class Pouring(Task):
         """A cup out of its hand, or the ball out of both cups, more than ``FALLEN_M`` below where it rested has
         fallen off the table."""
         targets = plan.targets
-        for hand in HANDS:
-            cup = targets[hand]
-            position = body_position(env, cup.name)
-            drop = plan.object_poses[cup.name][2] - position[2]
-            if drop > FALLEN_M and np.linalg.norm(position - grasp_point(env, hand)) > self.grasp_distance:
-                return f"{cup.name} fell {drop * 100:.1f} cm off the table"
+        for _, cup, lifted, gap in _cup_states(env, plan):
+            if -lifted > FALLEN_M and gap > self.grasp_distance:
+                return f"{cup.name} fell {-lifted * 100:.1f} cm off the table"
         ball = targets["ball"]
         drop = plan.object_poses[ball.name][2] - body_position(env, ball.name)[2]
         if drop > FALLEN_M and not any(self.ball_in(env, targets[hand], ball) for hand in HANDS):
             return f"{ball.name} fell {drop * 100:.1f} cm, out of both cups"
         return None
+
+
+def _cup_states(env: H2LEnv, plan: EpisodePlan) -> Iterator[tuple[str, Item, float, float]]:
+    """Per hand: the hand, its cup, the cup's height above its resting height and its distance from the hand's
+    grasp point (m)."""
+    for hand in HANDS:
+        cup = plan.targets[hand]
+        position = body_position(env, cup.name)
+        lifted = float(position[2] - plan.object_poses[cup.name][2])
+        yield hand, cup, lifted, float(np.linalg.norm(position - grasp_point(env, hand)))
