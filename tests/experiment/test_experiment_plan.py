@@ -46,6 +46,7 @@ def test_presets_are_valid_and_grow_from_smoke_to_full() -> None:
         {"paper_human_fraction": 1.5},
         {"bimanual_steps_scale": 0},
         {"task_action_noise": (("scooping", 0.2),)},
+        {"task_action_noise": (("scoping", 0.005),)},
     ],
 )
 def test_plan_rejects_bad_settings(change: dict) -> None:
@@ -82,8 +83,17 @@ def test_quick_and_full_take_each_tasks_robot_sets_and_scaled_human_data_from_th
 
 
 def test_a_pair_the_paper_did_not_run_keeps_the_presets_sizes() -> None:
-    assert get_plan("quick", task="pouring", mode="unimanual-right") == PLANS["quick"]
-    assert len(PAPER_TASKS) == 6 and get_plan("quick", task="toy_collection", mode="unimanual-right") == PLANS["quick"]
+    as_run = replace(PLANS["quick"], bimanual_steps_scale=1, task_action_noise=())
+    assert get_plan("quick", task="pouring", mode="unimanual-right") == as_run
+    assert len(PAPER_TASKS) == 6 and get_plan("quick", task="toy_collection", mode="unimanual-right") == as_run
+
+
+@pytest.mark.parametrize(("task", "mode"), [(t.task, t.mode) for t in PAPER_TASKS] + [("pouring", "unimanual-right")])
+def test_a_sized_plan_reads_as_run_and_sizing_it_again_changes_nothing(task: str, mode: str) -> None:
+    sized = get_plan("quick", task=task, mode=mode)
+    # plan.json must not show a scale that its train_steps already include
+    assert sized.to_dict()["bimanual_steps_scale"] == 1 and sized.to_dict()["task_action_noise"] == {}
+    assert sized.for_task(task, mode) == sized
 
 
 def test_unknown_preset_is_a_config_error() -> None:

@@ -15,7 +15,7 @@ from typing import Any, Literal
 
 from human2locoman.contract import MODES
 from human2locoman.errors import ConfigError
-from human2locoman.experiment.paper import paper_task
+from human2locoman.experiment.paper import PAPER_TASKS, paper_task
 
 Training = Literal["smoke", "quick", "full"]
 
@@ -165,6 +165,9 @@ class ExperimentPlan:
             steps = getattr(self, name)
             if steps is not None and steps < 1:
                 raise ConfigError(f"experiment plan {self.name}: {name} must be >= 1 or None")
+        unknown = sorted({t for t, _ in self.task_action_noise} - {entry.task for entry in PAPER_TASKS})
+        if unknown:
+            raise ConfigError(f"experiment plan {self.name}: task_action_noise names no paper task: {unknown}")
         for noise in (self.robot_action_noise, *(m for _, m in self.task_action_noise)):
             if not 0.0 <= noise <= 0.05:
                 raise ConfigError(f"experiment plan {self.name}: action noise must be in [0, 0.05] m, got {noise}")
@@ -196,18 +199,22 @@ class ExperimentPlan:
     def for_task(self, task: str, mode: str) -> ExperimentPlan:
         """The plan sized for ``task`` in ``mode``: the paper's robot sets, a ``paper_human_fraction`` of its human
         trajectories, the task's rollout time limit, its ``task_action_noise`` and, for two arms,
-        ``bimanual_steps_scale`` times the training steps where the plan says so and the paper ran the pair; else
-        this plan unchanged."""
+        ``bimanual_steps_scale`` times the training steps where the plan says so; a pair the paper did not run keeps
+        this plan's sizes. The sized plan holds the values applied (scale 1, no per-task noise), so its
+        ``plan.json`` reads as run and sizing it again changes nothing; a plan of fixed sizes is returned as is."""
         data = paper_task(task, mode)
-        if self.paper_human_fraction is None or data is None:
+        if self.paper_human_fraction is None:
             return self
+        if data is None:
+            return replace(self, bimanual_steps_scale=1, task_action_noise=())
         human = share_episodes(self.paper_human_fraction, data.human_episodes)
         scale = self.bimanual_steps_scale if mode == "bimanual" else 1
         train, pretrain = (None if n is None else n * scale for n in (self.train_steps, self.pretrain_steps))
         noise = dict(self.task_action_noise).get(task, self.robot_action_noise)
         return replace(
             self, human_episodes=human, robot_sets=data.robot_sets, max_steps=round(data.rollout_s * self.fps),
-            train_steps=train, pretrain_steps=pretrain, robot_action_noise=noise,
+            train_steps=train, pretrain_steps=pretrain, robot_action_noise=noise, bimanual_steps_scale=1,
+            task_action_noise=(),
         )  # fmt: skip
 
     @property
