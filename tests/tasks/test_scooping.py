@@ -11,7 +11,8 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from human2locoman.errors import ConfigError
-from human2locoman.tasks.base import grasp_point
+from human2locoman.tasks import scooping
+from human2locoman.tasks.base import FALLEN_M, grasp_point
 from human2locoman.tasks.registry import load_config, make_task
 from human2locoman.tasks.scooping import Scooping, blade
 from human2locoman.tasks.shoe_rack import footprint_extents
@@ -113,3 +114,30 @@ def test_detector_scores_a_teleported_scoop_and_not_a_miss(scenes, teleport, bod
     not_over = task.monitor()
     scoop_and_tilt(not_over, plan.object_poses[shovel.name][:3] + np.array([0.0, 0.0, 0.1]))
     assert not_over.result().score == 2 and "tilt" in not_over.result().explanation
+
+
+@pytest.mark.parametrize("body", ["human", "locoman"])
+def test_the_shovel_or_the_clump_off_its_stand_loses_the_episode(scenes, teleport, monkeypatch, body: str) -> None:  # type: ignore[no-untyped-def]
+    task, env = scenes("scooping", body, "unimanual-right")
+    assert isinstance(task, Scooping)
+    plan = task.sample_episode(6)
+    env.reset(seed=6, options={"object_poses": plan.object_poses})
+    assert task.lost(env, plan) is None, "at rest: the shovel on its stand, the clump in the litter box"
+    shovel, clump = plan.targets["shovel"], plan.targets["litter"]
+    on_the_floor = np.array([0.3, 0.9, 0.02])
+    rest = np.asarray(plan.object_poses[clump.name][:3])
+    teleport(env, clump.name, rest - np.array([0.0, 0.0, FALLEN_M / 2]))
+    assert task.lost(env, plan) is None, "less than FALLEN_M below where it rested"
+    teleport(env, clump.name, on_the_floor)
+    reason = task.lost(env, plan)
+    assert reason is not None and clump.name in reason and "outside the bin" in reason
+    teleport(env, clump.name, np.array([*task.bin.center, task.bin.z + clump.half_height]))
+    assert task.lost(env, plan) is None, "in the bin, wherever the bin stands"
+    teleport(env, shovel.name, on_the_floor)
+    reason = task.lost(env, plan)
+    assert reason is not None and shovel.name in reason and "off its stand" in reason
+    monkeypatch.setattr(scooping, "grasp_point", lambda env, hand: on_the_floor)
+    assert task.lost(env, plan) is None, "low, but in its hand"
+    on_blade = task.blade_pose(env, shovel)[:3, 3] + np.array([0.0, 0.0, blade(shovel).size[2] + clump.half_height])
+    teleport(env, clump.name, on_blade)
+    assert task.on_shovel(env, shovel, clump) and task.lost(env, plan) is None, "low, but on the held shovel"

@@ -7,6 +7,7 @@ import os
 
 import numpy as np
 import pytest
+from conftest import teleport_object
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -14,6 +15,7 @@ from human2locoman import geometry
 from human2locoman.errors import ConfigError
 from human2locoman.sim.env import EnvConfig, H2LEnv
 from human2locoman.sim.scene import object_body_name
+from human2locoman.tasks.base import FALLEN_M
 from human2locoman.tasks.registry import load_config, make_task
 from human2locoman.tasks.shoe_rack import ShoeRack, footprint_extents
 
@@ -172,3 +174,20 @@ def test_robot_scene_leaves_the_resting_gripper_clear_of_the_shoes(mode: str) ->
             )
             assert moved < 0.003, (seed, shoe.name, moved)
     env.close()
+
+
+@pytest.mark.parametrize(("body", "mode"), [(b, m) for b, m in CASES if m != "unimanual-left"])
+def test_a_shoe_off_its_level_loses_the_episode(scenes, body: str, mode: str) -> None:  # type: ignore[no-untyped-def]
+    task, env = scenes("shoe_rack", body, mode)
+    assert isinstance(task, ShoeRack)
+    plan = task.sample_episode(3)
+    env.reset(seed=3, options={"object_poses": plan.object_poses})
+    assert task.lost(env, plan) is None, "at rest on their levels"
+    for shoe in plan.targets["shoes"]:
+        rest = plan.object_poses[shoe.name]
+        teleport_object(env, shoe.name, rest[:3] - np.array([0.0, 0.0, FALLEN_M / 2]))
+        assert task.lost(env, plan) is None, "less than FALLEN_M below where it rested"
+        teleport_object(env, shoe.name, np.array([0.2, 1.0, 0.03]))
+        reason = task.lost(env, plan)
+        assert reason is not None and shoe.name in reason and "off its level" in reason
+        teleport_object(env, shoe.name, rest[:3], tuple(rest[3:]))

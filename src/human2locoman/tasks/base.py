@@ -373,7 +373,8 @@ class Task(abc.ABC):
 
 FALLEN_M = 0.05
 """How far below its resting height an object out of every hand counts as fallen off its support (every layout
-rests its objects at least 12 cm above the floor, on a platform or a table)."""
+rests its objects at least 7 cm above the floor, on a platform, stand, shelf or table: the robot's litter box is the
+lowest)."""
 
 
 def body_position(env: H2LEnv, name: str) -> np.ndarray:

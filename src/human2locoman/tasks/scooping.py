@@ -24,6 +24,7 @@ from human2locoman import geometry
 from human2locoman.errors import ConfigError
 from human2locoman.sim.scene import GeomPart, ObjectSpec
 from human2locoman.tasks.base import (
+    FALLEN_M,
     Area,
     EpisodePlan,
     Item,
@@ -178,10 +179,7 @@ class Scooping(Task):
 
     def conditions(self, env: H2LEnv, plan: EpisodePlan) -> tuple[dict[str, bool], dict[str, str]]:
         shovel, clump = plan.targets["shovel"], plan.targets["litter"]
-        position, litter_at = body_position(env, shovel.name), body_position(env, clump.name)
-        rest = plan.object_poses[shovel.name]
-        raised, clump_raised = position[2] - rest[2], litter_at[2] - plan.object_poses[clump.name][2]
-        gap = float(np.linalg.norm(position - grasp_point(env, self.hand)))
+        position, litter_at, raised, clump_raised, gap = self._state(env, plan)
         tilt = float(geometry.tilt(body_rotation(env, shovel.name)))
         blade_at = self.blade_pose(env, shovel)[:2, 3]
         over_bin = bool(np.all(np.abs(blade_at - self.bin.center) <= np.asarray(self.bin.half) + OVER_BIN_MARGIN_M))
@@ -204,3 +202,23 @@ class Scooping(Task):
             f"{raised * 100:+.1f} cm from its rest height; {clump.name} {'in' if in_bin else 'out of'} the bin",
         }
         return conditions, why
+
+    def lost(self, env: H2LEnv, plan: EpisodePlan) -> str | None:
+        """The shovel out of the hand, or the clump neither on the shovel nor in the bin, more than ``FALLEN_M``
+        below where it rested has fallen off its stand."""
+        shovel, clump = plan.targets["shovel"], plan.targets["litter"]
+        _, litter_at, raised, clump_raised, gap = self._state(env, plan)
+        if -raised > FALLEN_M and gap > self.grasp_distance:
+            return f"{shovel.name} fell {-raised * 100:.1f} cm off its stand"
+        if -clump_raised > FALLEN_M and not self.bin.contains(litter_at) and not self.on_shovel(env, shovel, clump):
+            return f"{clump.name} fell {-clump_raised * 100:.1f} cm, outside the bin"
+        return None
+
+    def _state(self, env: H2LEnv, plan: EpisodePlan) -> tuple[np.ndarray, np.ndarray, float, float, float]:
+        """The shovel's and the clump's ``(3,)`` positions, their heights above their resting heights and the
+        shovel's distance from the hand's grasp point (m)."""
+        shovel, clump = plan.targets["shovel"], plan.targets["litter"]
+        position, litter_at = body_position(env, shovel.name), body_position(env, clump.name)
+        raised = float(position[2] - plan.object_poses[shovel.name][2])
+        clump_raised = float(litter_at[2] - plan.object_poses[clump.name][2])
+        return position, litter_at, raised, clump_raised, float(np.linalg.norm(position - grasp_point(env, self.hand)))

@@ -28,6 +28,7 @@ from human2locoman import geometry
 from human2locoman.errors import ConfigError
 from human2locoman.sim.scene import ObjectSpec, object_body_name
 from human2locoman.tasks.base import (
+    FALLEN_M,
     PLACEMENT_TRIES,
     EpisodePlan,
     Item,
@@ -302,6 +303,15 @@ class ShoeRack(Task):
             "tap_low": _misalignment(second.name, xs[1] - lines[1], yaws[1]),
         }
         return conditions, why
+
+    def lost(self, env: H2LEnv, plan: EpisodePlan) -> str | None:
+        """A shoe more than ``FALLEN_M`` below where it rested has fallen off its level (shoes are pushed and
+        tapped, never lifted)."""
+        for shoe in plan.targets["shoes"]:
+            drop = plan.object_poses[shoe.name][2] - body_position(env, shoe.name)[2]
+            if drop > FALLEN_M:
+                return f"{shoe.name} fell {drop * 100:.1f} cm off its level"
+        return None
 
     def _bimanual(
         self, shoes: tuple[Item, ...], xs: list[float], yaws: list[float]
