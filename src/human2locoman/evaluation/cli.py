@@ -39,7 +39,9 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--ensemble", type=float, default=None, metavar="M",
                         help="temporal ensembling, weights exp(-M i) (default: off)")  # fmt: skip
     parser.add_argument(
-        "--run-lost", action="store_true", help="run a lost episode (a toy on the floor) on to --max-steps"
+        "--run-lost",
+        action="store_true",
+        help="run a lost episode (an object fallen off its support: Task.lost) on to --max-steps",
     )
     parser.add_argument("--device", default="cpu", help="torch device for the policies (default: cpu)")
     parser.add_argument("--out", type=Path, required=True, help="directory for the report")
